@@ -1,0 +1,109 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Controller configuration: the parameter table and the validated snapshot built from it.
+
+The ROS controller node declares exactly these parameters (same names, defaults,
+ranges and descriptions).
+"""
+
+from dataclasses import asdict, dataclass, replace
+from typing import Any, Mapping
+
+from .errors import ParameterError
+from .params import check_mapping, ParamSpec
+
+__all__ = ['CONTROLLER_PARAMETERS', 'ControllerConfig', 'SWITCH_LINE_KINDS']
+
+SWITCH_LINE_KINDS = ('exact', 'piecewise_linear')
+
+CONTROLLER_PARAMETERS = (
+    ParamSpec('v_max_mps', 1.0, 'Velocity level Vmax of the trolley drive; the command is '
+              '+-Vmax or 0 (a short move uses a lower level)', 'm/s', 0.0, 10.0, low_open=True),
+    ParamSpec('g_mps2', 9.80665, 'Gravity', 'm/s^2', 0.0, 30.0, low_open=True),
+    ParamSpec('switch_line', 'exact', 'Switch lines: exact semicircle chains or the '
+              "paper's piecewise-linear approximation", choices=SWITCH_LINE_KINDS),
+    ParamSpec('drive_compensation', True, "Predict the drive's ramp and lag (lines computed "
+              "for the drive); false = the paper's ideal relay"),
+    ParamSpec('drive_lag_s', 0.05, 'Time constant of the drive speed loop (used by the '
+              'compensation)', 's', 0.0, 2.0),
+    ParamSpec('drive_accel_limit_mps2', 3.0, "Acceleration limit of the drive's ramp "
+              'generator (used by the compensation)', 'm/s^2', 0.0, 1.0e6, low_open=True),
+    ParamSpec('rail_min_m', 0.0, 'Lowest reachable trolley position', 'm', -1.0e4, 1.0e4),
+    ParamSpec('rail_max_m', 100.0, 'Highest reachable trolley position', 'm', -1.0e4, 1.0e4),
+    ParamSpec('cable_min_m', 0.5, 'Shortest plausible cable length; shorter readings are '
+              'rejected', 'm', 0.0, 1000.0, low_open=True),
+    ParamSpec('cable_max_m', 50.0, 'Longest plausible cable length; longer readings are '
+              'rejected', 'm', 0.0, 1000.0, low_open=True),
+    ParamSpec('cruise_tolerance', 0.03, 'Phase-plane radius around (1, 0) at which the start '
+              'latches into cruise (motion without oscillation)', '', 0.0, 0.5),
+    ParamSpec('dead_zone_position_m', 0.005, 'Dead zone at the end point: trolley position '
+              'error that counts as arrived', 'm', 0.0, 1.0),
+    ParamSpec('dead_zone_sway_m', 0.01, 'Dead zone at the end point: load sway amplitude '
+              'that counts as arrived', 'm', 0.0, 1.0),
+    ParamSpec('observer_bandwidth', 2.0, 'Sway observer poles as a multiple of the '
+              "pendulum's natural frequency sqrt(g/L)", '', 0.2, 20.0),
+    ParamSpec('max_missing_s', 0.1, 'How long the law bridges missing or non-finite '
+              'measurements by prediction before it stops the drive', 's', 0.0, 5.0),
+)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """
+    A validated snapshot of the controller parameters (see CONTROLLER_PARAMETERS).
+
+    Build it with ``ControllerConfig.from_mapping({...})`` or ``ControllerConfig()``
+    for the defaults; every construction path validates.
+    """
+
+    v_max_mps: float = 1.0
+    g_mps2: float = 9.80665
+    switch_line: str = 'exact'
+    drive_compensation: bool = True
+    drive_lag_s: float = 0.05
+    drive_accel_limit_mps2: float = 3.0
+    rail_min_m: float = 0.0
+    rail_max_m: float = 100.0
+    cable_min_m: float = 0.5
+    cable_max_m: float = 50.0
+    cruise_tolerance: float = 0.03
+    dead_zone_position_m: float = 0.005
+    dead_zone_sway_m: float = 0.01
+    observer_bandwidth: float = 2.0
+    max_missing_s: float = 0.1
+
+    def __post_init__(self):
+        values = check_mapping(CONTROLLER_PARAMETERS, asdict(self), where='controller.')
+        for name, value in values.items():
+            object.__setattr__(self, name, value)
+        if self.rail_min_m >= self.rail_max_m:
+            raise ParameterError(f'controller.rail_min_m ({self.rail_min_m:g} m) must be below '
+                                 f'controller.rail_max_m ({self.rail_max_m:g} m)')
+        if self.cable_min_m >= self.cable_max_m:
+            raise ParameterError(f'controller.cable_min_m ({self.cable_min_m:g} m) must be '
+                                 f'below controller.cable_max_m ({self.cable_max_m:g} m)')
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> 'ControllerConfig':
+        """Validate a mapping of overrides (unknown names are an error)."""
+        return cls(**check_mapping(CONTROLLER_PARAMETERS, dict(values), where='controller.'))
+
+    def replaced(self, **changes) -> 'ControllerConfig':
+        """Return a validated copy with some parameters changed."""
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        """Return the parameters as a plain dict."""
+        return asdict(self)
