@@ -26,3 +26,7 @@ class ParameterError(AntiswayError):
 
 class ScenarioError(AntiswayError):
     """A scenario file is malformed or names an invalid value."""
+
+
+class BagError(AntiswayError):
+    """A run recording (rosbag2 folder) is missing, damaged or lacks an expected topic."""
