@@ -11,3 +11,15 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
+"""
+Run recordings: rosbag2 bags with MCAP storage, written and read without ROS.
+
+``BagWriter`` writes raw CDR messages, ``read_bag`` reads them back by the topic names
+of ``antisway_ros.interfaces``, ``repair_bag`` rebuilds a bag whose recorder was killed.
+"""
+
+from .reader import BagTopic, read_bag, RecordedBag, resolve_topic, sample_sets, SampleSet
+from .writer import BagWriter, repair_bag, rosbag_qos
+
+__all__ = ['BagTopic', 'BagWriter', 'RecordedBag', 'SampleSet', 'read_bag', 'repair_bag',
+           'resolve_topic', 'rosbag_qos', 'sample_sets']
