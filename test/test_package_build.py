@@ -1,0 +1,149 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Build the package with colcon, as a ROS 2 workspace would, and check the install.
+
+`ros2 run antisway_ros <exe>` finds the package prefix through the ament index and runs
+``<prefix>/lib/antisway_ros/<exe>``; these tests resolve the same way from a freshly
+built install space (in a temporary folder) and start every executable with --help.
+The list of executables is read from setup.py's source, independently of what the
+build produced.
+"""
+
+import ast
+import configparser
+import filecmp
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = 'antisway_ros'
+# Generous guards against a hung process, not performance limits.
+BUILD_TIMEOUT_S = 600
+HELP_TIMEOUT_S = 120
+
+
+def console_scripts_in_setup_py():
+    """Return ``{name: 'module:function'}`` as written in setup.py's entry_points."""
+    tree = ast.parse((REPO_ROOT / 'setup.py').read_text(encoding='utf-8'))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.keyword) and node.arg == 'entry_points':
+            specs = ast.literal_eval(node.value)['console_scripts']
+            return dict(
+                tuple(part.strip() for part in spec.split('=', 1)) for spec in specs)
+    raise AssertionError('setup.py passes no entry_points to setup()')
+
+
+CONSOLE_SCRIPTS = console_scripts_in_setup_py()
+
+
+def tail(text, lines=40):
+    """Return the last lines of a process's output, for assertion messages."""
+    return '\n'.join(text.splitlines()[-lines:])
+
+
+def run_sourced(install_base, *command, timeout_s=HELP_TIMEOUT_S):
+    """Run command in a bash that has sourced the install space's setup.sh."""
+    script = '. "$0/setup.sh" && exec "$@"'
+    return subprocess.run(
+        ['bash', '-c', script, str(install_base), *command],
+        cwd=install_base.parent, capture_output=True, text=True, timeout=timeout_s,
+        stdin=subprocess.DEVNULL)
+
+
+@pytest.fixture(scope='module')
+def install_base(tmp_path_factory):
+    """Build the repository with colcon into a temporary workspace; its install base."""
+    colcon = Path(sys.executable).with_name('colcon')
+    if not colcon.exists():
+        pytest.fail(
+            f'colcon is not installed next to {sys.executable}: run `make venv` and '
+            'test with .venv/bin/python')
+    workspace = tmp_path_factory.mktemp('colcon_ws')
+    env = dict(os.environ)
+    env['PATH'] = str(colcon.parent) + os.pathsep + env.get('PATH', '')
+    env['COLCON_HOME'] = str(workspace / 'colcon_home')
+    result = subprocess.run(
+        [str(colcon), '--log-base', str(workspace / 'log'), 'build',
+         '--paths', str(REPO_ROOT),
+         '--build-base', str(workspace / 'build'),
+         '--install-base', str(workspace / 'install'),
+         '--event-handlers', 'console_direct+'],
+        cwd=workspace, env=env, capture_output=True, text=True,
+        timeout=BUILD_TIMEOUT_S, stdin=subprocess.DEVNULL)
+    assert result.returncode == 0, \
+        f'colcon build failed ({result.returncode}):\n{tail(result.stdout + result.stderr)}'
+    return workspace / 'install'
+
+
+@pytest.fixture(scope='module')
+def package_prefix(install_base):
+    return install_base / PACKAGE
+
+
+def test_ament_index_resolves_package(install_base, package_prefix):
+    marker = package_prefix / 'share/ament_index/resource_index/packages' / PACKAGE
+    assert marker.is_file(), f'{marker} missing: ros2 run would not find {PACKAGE}'
+    result = run_sourced(
+        install_base, sys.executable, '-c',
+        'from ament_index_python.packages import get_package_prefix; '
+        f'print(get_package_prefix({PACKAGE!r}))')
+    assert result.returncode == 0, tail(result.stderr)
+    assert Path(result.stdout.strip()) == package_prefix
+
+
+def test_share_holds_package_xml_and_config(package_prefix):
+    share = package_prefix / 'share' / PACKAGE
+    assert filecmp.cmp(share / 'package.xml', REPO_ROOT / 'package.xml', shallow=False)
+    source_configs = sorted(path.name for path in (REPO_ROOT / 'config').glob('*.yaml'))
+    installed_configs = sorted(path.name for path in (share / 'config').glob('*.yaml'))
+    assert installed_configs == source_configs
+    for name in source_configs:
+        assert filecmp.cmp(
+            share / 'config' / name, REPO_ROOT / 'config' / name, shallow=False), name
+
+
+def test_installed_metadata_lists_the_setup_py_executables(package_prefix):
+    # python -m antisway_ros dispatches through this metadata.
+    egg_infos = list(package_prefix.glob(f'lib/python*/site-packages/{PACKAGE}-*.egg-info'))
+    assert len(egg_infos) == 1, egg_infos
+    entry_points = configparser.ConfigParser(delimiters=('=',))
+    entry_points.read(egg_infos[0] / 'entry_points.txt', encoding='utf-8')
+    assert dict(entry_points['console_scripts']) == CONSOLE_SCRIPTS
+
+
+def test_package_imports_from_install_space(install_base, package_prefix):
+    result = run_sourced(
+        install_base, sys.executable, '-c', f'import {PACKAGE}; print({PACKAGE}.__file__)')
+    assert result.returncode == 0, tail(result.stderr)
+    module_file = Path(result.stdout.strip())
+    assert package_prefix in module_file.parents, \
+        f'{PACKAGE} was imported from {module_file}, not from the install space'
+
+
+@pytest.mark.parametrize('name', sorted(CONSOLE_SCRIPTS))
+def test_executable_starts_with_help(install_base, package_prefix, name):
+    executable = package_prefix / 'lib' / PACKAGE / name
+    assert executable.is_file(), f'{executable} was not installed'
+    assert os.access(executable, os.X_OK), f'{executable} is not executable'
+    result = run_sourced(install_base, str(executable), '--help')
+    assert result.returncode == 0, (
+        f'`ros2 run {PACKAGE} {name} --help` ({CONSOLE_SCRIPTS[name]}) exited '
+        f'{result.returncode}:\n{tail(result.stderr)}')
+    assert result.stdout.strip(), f'{name} --help printed no usage'
