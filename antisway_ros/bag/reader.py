@@ -131,6 +131,24 @@ def _check_topics(path: Path, available: Mapping[str, BagTopic],
                            f'expected {spec.type}')
 
 
+def _deserialize(typestore, data: bytes, msgtype: str) -> object:
+    """
+    Deserialise CDR ``data`` of ``msgtype``, accepting trailing alignment padding.
+
+    Fast CDR (the ROS 2 Jazzy serialiser) pads a message that ends in an empty
+    float64 sequence (JointState without effort) to 8 bytes; rosbags' own check counts
+    those bytes as a size mismatch, so the message is decoded here without it.
+    """
+    if len(data) < 4 or bytes(data[:2]) not in (b'\x00\x00', b'\x00\x01'):
+        raise ValueError('invalid or unsupported CDR encapsulation')
+    msgdef = typestore.get_msgdef(msgtype)
+    decode = msgdef.deserialize_cdr_le if data[1] else msgdef.deserialize_cdr_be
+    message, end = decode(memoryview(data)[4:], 0, msgdef.cls, typestore)
+    if len(data) - 4 - end >= 8:
+        raise ValueError(f'CDR message of {msgtype} has {len(data) - 4 - end} bytes too many')
+    return message
+
+
 def read_bag(path: Union[str, Path], topics: Sequence[TopicSpec] = RECORDED_TOPICS, *,
              namespace: Optional[str] = None, raw: bool = False) -> RecordedBag:
     """
@@ -176,7 +194,8 @@ def read_bag(path: Union[str, Path], topics: Sequence[TopicSpec] = RECORDED_TOPI
                 if connection.msgtype != spec.type:
                     raise BagError(f'{storage}: topic {connection.topic} has type '
                                    f'{connection.msgtype}, expected {spec.type}')
-                message = bytes(data) if raw else reader.deserialize(data, connection.msgtype)
+                message = bytes(data) if raw else _deserialize(reader.typestore, data,
+                                                               connection.msgtype)
                 messages[spec.name].append((log_time_ns, message))
     except BagError:
         raise
