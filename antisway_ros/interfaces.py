@@ -52,7 +52,7 @@ class TopicSpec:
     """One topic: relative name, ROS type, unit and sign convention, QoS."""
 
     name: str
-    type: str
+    type: str  # noqa: A003 (the ROS name of the field)
     unit: str
     qos: QosSpec
 

@@ -40,6 +40,8 @@ CONTROLLER_PARAMETERS = (
               'compensation)', 's', 0.0, 2.0),
     ParamSpec('drive_accel_limit_mps2', 3.0, "Acceleration limit of the drive's ramp "
               'generator (used by the compensation)', 'm/s^2', 0.0, 1.0e6, low_open=True),
+    ParamSpec('subsample_switching', True, 'Time each switch inside its sample with one '
+              'intermediate set-point (else switches fall on the nearest sample)'),
     ParamSpec('rail_min_m', 0.0, 'Lowest reachable trolley position', 'm', -1.0e4, 1.0e4),
     ParamSpec('rail_max_m', 100.0, 'Highest reachable trolley position', 'm', -1.0e4, 1.0e4),
     ParamSpec('cable_min_m', 0.5, 'Shortest plausible cable length; shorter readings are '
@@ -74,6 +76,7 @@ class ControllerConfig:
     drive_compensation: bool = True
     drive_lag_s: float = 0.05
     drive_accel_limit_mps2: float = 3.0
+    subsample_switching: bool = True
     rail_min_m: float = 0.0
     rail_max_m: float = 100.0
     cable_min_m: float = 0.5

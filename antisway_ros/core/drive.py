@@ -47,6 +47,7 @@ class DriveModel:
         Acceleration limit of the ramp generator, m/s^2 (> 0; ``math.inf`` = ideal).
     velocity_limit_mps : float
         Largest speed the drive accepts, m/s (> 0); commands beyond it are clamped.
+
     """
 
     lag_s: float = 0.05
@@ -66,7 +67,7 @@ class DriveModel:
 
     @property
     def ideal(self) -> bool:
-        """True for a drive that follows the command instantly."""
+        """Return True for a drive that follows the command instantly."""
         return self.lag_s == 0.0 and math.isinf(self.accel_limit_mps2)
 
     def scaled(self, time_unit: float, velocity_unit: float) -> Tuple[float, float]:

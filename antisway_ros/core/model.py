@@ -124,6 +124,7 @@ def sway_dynamics(t, state, inputs, params):
     ndarray, shape (2,)
         ``(dtheta/dt, d2theta/dt2)`` from
         ``L theta'' + 2 L' theta' + x'' cos(theta) + g sin(theta) = a_d cos(theta)``.
+
     """
     theta, omega = state[0], state[1]
     acc, length, length_rate, a_dist = inputs[0], inputs[1], inputs[2], inputs[3]

@@ -50,6 +50,7 @@ class Measurements:
         Trolley position, m.
     cable_length_m : float
         Suspension length sensor, m.
+
     """
 
     sway_angle_rad: float
@@ -146,7 +147,7 @@ class CableProfile:
             length, t_free = mv.to_m, t_end
 
     def breakpoints(self) -> List[float]:
-        """Times, s, where dL/dt jumps."""
+        """Return the times, s, where dL/dt jumps."""
         return [t for t, _ in self.knots[1:]]
 
     def at(self, t: float) -> Tuple[float, float]:
@@ -226,12 +227,12 @@ class GantryPlant:
     # -- state -------------------------------------------------------------------------
     @property
     def t(self) -> float:
-        """Simulation time, s."""
+        """Return the simulation time, s."""
         return self._t
 
     @property
     def state(self) -> PlantState:
-        """The true state now."""
+        """Return the true state now."""
         length, rate = self.cable.at(self._t)
         x, v, th, om = self._y
         return PlantState(self._t, float(x), float(v), float(th), float(om), length, rate,
@@ -301,6 +302,14 @@ class GantryPlant:
             self.rejected_commands += 1
         drive = self.config.drive
         if math.isinf(drive.accel_limit_mps2):
+            if drive.lag_s == 0.0 and self._command != self._y[1]:
+                # An ideal drive jumps its speed: the trolley's acceleration is an impulse,
+                # which changes the sway rate by -dV cos(theta) / L (the load stays put).
+                length, _ = self.cable.at(self._t)
+                jump = self._command - self._y[1]
+                self._y = self._y.copy()
+                self._y[3] -= jump * math.cos(self._y[2]) / length
+                self._y[1] = self._command
             self._ref = self._command
         t_end = self._t + dt
         while self._t < t_end - 1e-12:

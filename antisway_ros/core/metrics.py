@@ -1,0 +1,192 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Metrics of a run, computed from the true plant state (the same from a live run or a bag).
+
+Definitions (all from the time series; units in the names):
+
+* **transfer_time_s** — from the first target to the moment after which the trolley
+  stays within ``position_tolerance_m`` of the target, practically at rest
+  (|V| <= 1 % of Vmax) and the sway amplitude stays within ``sway_tolerance_m``; NaN if
+  the run never settles.
+* **start_phase_s**, **cruise_phase_s**, **braking_phase_s** — time spent in each mode.
+* **max_sway_m** — largest load displacement ``|L sin(theta)|`` from the target's arrival
+  to the end.
+* **residual_sway_m** — sway amplitude after the stop: the largest amplitude
+  ``A = sqrt((L sin theta)^2 + (L theta' / omega)^2)`` (the pendulum's energy as a load
+  displacement) from 1 s after the last stop command to the end.
+* **position_error_m** — |trolley position - target| at the end of the run.
+* **switch_count** — reversals of the command sign (+v to -v or back).
+* **bound_s** — THEORY.md's time of the 3-phase motion, ``D/Vmax + 2.0215 tau0``, the
+  lower bound for long moves; **zv_time_s** ``D/Vmax + pi tau0`` for comparison.
+"""
+
+from dataclasses import asdict, dataclass, field
+import math
+from typing import Dict, Sequence
+
+import numpy as np
+
+__all__ = ['RunSeries', 'Metrics', 'compute_metrics', 'sway_amplitude',
+           'THREE_PHASE_EXTRA', 'HALF_MOVE_TRAVEL']
+
+#: Extra time of the 3-phase motion over D/Vmax, in tau0 (THEORY.md Sec. 4):
+#: 2 (acos(1/4) + acos(7/8) - (acos(1/4) - acos(7/8))) = 4 acos(7/8).
+THREE_PHASE_EXTRA = 4.0 * math.acos(7.0 / 8.0)
+#: Trolley travel of the start (and of the braking), in Vmax tau0.
+HALF_MOVE_TRAVEL = math.acos(0.25) - math.acos(0.875)
+
+
+@dataclass
+class RunSeries:
+    """
+    Time series of one run, sampled at the control rate.
+
+    Arrays share the length of ``t`` (s).  The plant arrays are the true state (m,
+    m/s, rad, rad/s); ``command_mps`` is the command held from t[k] to t[k+1];
+    ``mode`` holds the law's mode names; ``target_position_m`` is NaN before the first
+    target.  The controller-state arrays (phase point, line, braking point) may be NaN.
+    """
+
+    t: np.ndarray
+    trolley_position_m: np.ndarray
+    trolley_velocity_mps: np.ndarray
+    sway_angle_rad: np.ndarray
+    sway_rate_radps: np.ndarray
+    cable_length_m: np.ndarray
+    cable_rate_mps: np.ndarray
+    command_mps: np.ndarray
+    mode: np.ndarray
+    target_position_m: np.ndarray
+    g_mps2: float
+    v_max_mps: float
+    psi: np.ndarray = field(default=None)
+    phi: np.ndarray = field(default=None)
+    switch_line_phi: np.ndarray = field(default=None)
+    braking_point_m: np.ndarray = field(default=None)
+
+    def __post_init__(self):
+        n = len(self.t)
+        for name in ('psi', 'phi', 'switch_line_phi', 'braking_point_m'):
+            if getattr(self, name) is None:
+                setattr(self, name, np.full(n, np.nan))
+        for name, value in self.__dict__.items():
+            if isinstance(value, np.ndarray) and len(value) != n:
+                raise ValueError(f'RunSeries.{name} has {len(value)} samples, t has {n}')
+
+    @property
+    def load_position_m(self) -> np.ndarray:
+        """Horizontal load position, m."""
+        return self.trolley_position_m + self.cable_length_m * np.sin(self.sway_angle_rad)
+
+
+def sway_amplitude(series: RunSeries) -> np.ndarray:
+    """Return the sway amplitude A(t), m, as a load displacement (from the energy)."""
+    length = series.cable_length_m
+    omega = np.sqrt(series.g_mps2 / length)
+    # Exact energy of the pendulum, expressed as the displacement of a linear swing.
+    energy = (0.5 * (length * series.sway_rate_radps) ** 2
+              + series.g_mps2 * length * (1.0 - np.cos(series.sway_angle_rad)))
+    return np.sqrt(2.0 * energy) / omega
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Run metrics; see the module docstring for the definitions."""
+
+    distance_m: float
+    transfer_time_s: float
+    start_phase_s: float
+    cruise_phase_s: float
+    braking_phase_s: float
+    max_sway_m: float
+    residual_sway_m: float
+    position_error_m: float
+    switch_count: int
+    bound_s: float
+    zv_time_s: float
+    excess_over_bound: float
+    settled: bool
+
+    def as_dict(self) -> Dict[str, float]:
+        """Return the metrics as a plain dict (JSON-ready)."""
+        return asdict(self)
+
+
+def _mode_time(series: RunSeries, name: str) -> float:
+    dt = np.diff(series.t, append=series.t[-1])
+    return float(np.sum(dt[series.mode == name]))
+
+
+def compute_metrics(series: RunSeries, position_tolerance_m: float = 0.01,
+                    sway_tolerance_m: float = 0.02) -> Metrics:
+    """Compute the metrics of a run (see the module docstring)."""
+    t = np.asarray(series.t, dtype=float)
+    has_target = np.isfinite(series.target_position_m)
+    if not has_target.any():
+        raise ValueError('the run has no target: nothing to measure')
+    k0 = int(np.argmax(has_target))
+    t0 = t[k0]
+    target = float(series.target_position_m[-1])
+    x = series.trolley_position_m
+    distance = abs(target - x[k0])
+    amp = sway_amplitude(series)
+    still = np.abs(series.trolley_velocity_mps) <= 0.01 * series.v_max_mps
+    ok = (np.abs(x - target) <= position_tolerance_m) & (amp <= sway_tolerance_m) & still
+    ok[:k0] = False
+    # Settled from the first sample after which every sample is ok.
+    bad = np.nonzero(~ok)[0]
+    if len(bad) == 0:
+        k_set = k0
+    else:
+        k_set = int(bad[-1]) + 1
+    settled = k_set < len(t)
+    transfer = float(t[k_set] - t0) if settled else math.nan
+    moving = series.command_mps != 0.0
+    nz = np.nonzero(moving)[0]
+    if len(nz) and nz[-1] + 1 < len(t):
+        t_stop = t[nz[-1] + 1]
+        tail = t >= t_stop + 1.0
+        residual = float(np.max(amp[tail])) if tail.any() else math.nan
+    else:
+        residual = math.nan
+    signs = np.sign(series.command_mps[series.command_mps != 0.0])
+    switches = int(np.count_nonzero(np.diff(signs) != 0)) if len(signs) > 1 else 0
+    tau0 = math.sqrt(series.cable_length_m[k0] / series.g_mps2)
+    bound = distance / series.v_max_mps + THREE_PHASE_EXTRA * tau0
+    return Metrics(
+        distance_m=distance,
+        transfer_time_s=transfer,
+        start_phase_s=_mode_time(series, 'start'),
+        cruise_phase_s=_mode_time(series, 'cruise'),
+        braking_phase_s=_mode_time(series, 'braking'),
+        max_sway_m=float(np.max(np.abs(series.cable_length_m[k0:]
+                                       * np.sin(series.sway_angle_rad[k0:])))),
+        residual_sway_m=residual,
+        position_error_m=float(abs(x[-1] - target)),
+        switch_count=switches,
+        bound_s=bound,
+        zv_time_s=distance / series.v_max_mps + math.pi * tau0,
+        excess_over_bound=transfer / bound - 1.0 if settled and bound > 0 else math.nan,
+        settled=bool(settled),
+    )
+
+
+def stack(rows: Sequence[dict], g_mps2: float, v_max_mps: float) -> RunSeries:
+    """Build a RunSeries from per-sample dicts with the RunSeries array names as keys."""
+    names = ('t', 'trolley_position_m', 'trolley_velocity_mps', 'sway_angle_rad',
+             'sway_rate_radps', 'cable_length_m', 'cable_rate_mps', 'command_mps', 'mode',
+             'target_position_m', 'psi', 'phi', 'switch_line_phi', 'braking_point_m')
+    cols = {n: np.array([r[n] for r in rows]) for n in names}
+    return RunSeries(g_mps2=g_mps2, v_max_mps=v_max_mps, **cols)
