@@ -27,14 +27,27 @@ from pathlib import Path
 import statistics
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
+import numpy as np
 from rosbags.highlevel import AnyReader
 import yaml
 
 from ..core.errors import BagError
-from ..interfaces import MEASUREMENT_TOPICS, RECORDED_TOPICS, TopicSpec
+from ..core.law import STATE_FIELDS
+from ..core.metrics import RunSeries
+from ..core.model import G_STANDARD
+from ..interfaces import CONTROLLER_MODE, CONTROLLER_STATE, MEASUREMENT_TOPICS
+from ..interfaces import RECORDED_TOPICS, TARGET_POSITION, TopicSpec, TRUE_STATE
+from ..interfaces import VELOCITY_COMMAND
 
-__all__ = ['BagTopic', 'RecordedBag', 'SampleSet', 'NAMESPACE_KEY', 'read_bag',
-           'resolve_topic', 'sample_sets']
+__all__ = ['BagTopic', 'RecordedBag', 'SampleSet', 'NAMESPACE_KEY', 'RUN_TOPICS', 'read_bag',
+           'resolve_topic', 'run_series', 'sample_sets']
+
+#: Topics ``run_series`` needs.
+RUN_TOPICS = (TRUE_STATE, VELOCITY_COMMAND, CONTROLLER_MODE, TARGET_POSITION)
+#: Joint names of the true-state message and the RunSeries arrays they fill.
+_JOINTS = (('trolley', 'trolley_position_m', 'trolley_velocity_mps'),
+           ('hoist', 'cable_length_m', 'cable_rate_mps'),
+           ('sway', 'sway_angle_rad', 'sway_rate_radps'))
 
 #: ``custom_data`` key under which the recorder stores the namespace it ran in.
 NAMESPACE_KEY = 'antisway_ros.namespace'
@@ -254,3 +267,64 @@ def sample_sets(bag: RecordedBag,
     if current:
         close()
     return sets
+
+
+def _held(times_ns: np.ndarray, boundaries_ns: np.ndarray) -> np.ndarray:
+    """Index of the last message before each boundary (-1: none yet)."""
+    return np.searchsorted(times_ns, boundaries_ns, side='left') - 1
+
+
+def run_series(bag: RecordedBag, *, v_max_mps: float,
+               g_mps2: float = G_STANDARD) -> RunSeries:
+    """
+    Turn a recorded run into the core's RunSeries, sampled at the true-state messages.
+
+    ``t`` and the plant arrays come from the true-state topic (header stamps, s; joints
+    trolley, hoist, sway).  Command, mode, target and the controller state are held:
+    sample k gets the last message received before sample k+1 was received, which is
+    the command computed from sample k (RunSeries holds it from t[k] to t[k+1]).  Before
+    the first message: command 0, mode '', target and state NaN.  ``v_max_mps`` and
+    ``g_mps2`` are not in the bag: pass the controller's and the plant's.
+
+    Raises BagError if the bag was read without one of RUN_TOPICS or has no true state.
+    """
+    missing = [spec.name for spec in RUN_TOPICS if spec.name not in bag.messages]
+    if missing:
+        raise BagError(f'{bag.path}: read without topic(s) {", ".join(missing)}')
+    states = bag[TRUE_STATE]
+    if not states:
+        raise BagError(f'{bag.path}: no {TRUE_STATE.name} messages: not a recorded run')
+    columns = {name: np.empty(len(states)) for _, *names in _JOINTS for name in names}
+    for k, (_, msg) in enumerate(states):
+        names = list(msg.name)
+        for joint, position_name, velocity_name in _JOINTS:
+            if joint not in names:
+                raise BagError(f'{bag.path}: {TRUE_STATE.name} message {k} has no joint '
+                               f'{joint!r} (joints: {", ".join(names)})')
+            index = names.index(joint)
+            columns[position_name][k] = msg.position[index]
+            columns[velocity_name][k] = msg.velocity[index]
+    t = np.array([msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec for _, msg in states])
+    received = np.array([log_time for log_time, _ in states], dtype=np.int64)
+    boundaries = np.append(received[1:], np.iinfo(np.int64).max)
+
+    def held(spec, value, before_first):
+        messages = bag[spec]
+        index = _held(np.array([log_time for log_time, _ in messages], dtype=np.int64),
+                      boundaries)
+        values = [value(msg) for _, msg in messages]
+        return np.array([values[i] if i >= 0 else before_first for i in index])
+
+    if CONTROLLER_STATE.name in bag.messages:
+        state_vectors = held(CONTROLLER_STATE, lambda msg: np.asarray(msg.data, dtype=float),
+                             np.full(len(STATE_FIELDS), np.nan))
+    else:
+        state_vectors = np.full((len(states), len(STATE_FIELDS)), np.nan)
+    controller_state = {name: state_vectors[:, STATE_FIELDS.index(name)]
+                        for name in ('psi', 'phi', 'switch_line_phi', 'braking_point_m')}
+    return RunSeries(
+        t=t, **columns,
+        command_mps=held(VELOCITY_COMMAND, lambda msg: msg.data, 0.0),
+        mode=held(CONTROLLER_MODE, lambda msg: msg.data, ''),
+        target_position_m=held(TARGET_POSITION, lambda msg: msg.data, np.nan),
+        g_mps2=g_mps2, v_max_mps=v_max_mps, **controller_state)
