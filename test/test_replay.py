@@ -163,5 +163,5 @@ def test_offline_replay_skips_a_sample_with_a_lost_reading(taped_run, tmp_path):
     assert report.skipped_samples == 1
     assert report.steps == len(record.series.t) - 1
     # The law never saw sample 100; from there on it may legitimately differ.
-    assert np.array_equal(report.offline_mps[:100], report.recorded_mps[:100])
+    assert np.array_equal(report.replayed_mps[:100], report.recorded_mps[:100])
     assert report.missing_recorded == 0

@@ -35,7 +35,7 @@ since a recorder on sim time may stamp a command with the next sample's clock).
 from dataclasses import dataclass
 import math
 from pathlib import Path
-from typing import Union
+from typing import Sequence, Tuple, Union
 
 import numpy as np
 
@@ -46,7 +46,8 @@ from ..core.law import AntiSwayController
 from ..core.plant import Measurements
 from ..interfaces import MEASUREMENT_TOPICS, TARGET_POSITION, VELOCITY_COMMAND
 
-__all__ = ['ReplayReport', 'replay_offline', 'REPLAY_TOPICS']
+__all__ = ['ReplayReport', 'compare_commands', 'pair_commands', 'replay_offline',
+           'REPLAY_TOPICS']
 
 #: Topics the offline replay reads.
 REPLAY_TOPICS = MEASUREMENT_TOPICS + (TARGET_POSITION, VELOCITY_COMMAND)
@@ -57,14 +58,15 @@ _FIELDS = ('sway_angle_rad', 'trolley_velocity_mps', 'trolley_position_m', 'cabl
 @dataclass(frozen=True)
 class ReplayReport:
     """
-    Offline commands against the recorded ones.
+    Replayed commands against the recorded ones, step by step.
 
     Attributes
     ----------
     time_s : ndarray
         Time of each law step, s (the bag's clock).
-    offline_mps : ndarray
-        Command of the fresh law at each step, m/s.
+    replayed_mps : ndarray
+        Command of the replay under test at each step, m/s: of the fresh law offline
+        (``replay_offline``), or received from a controller (``compare_commands``).
     recorded_mps : ndarray
         Recorded command paired with each step, m/s (NaN: none recorded).
     skipped_samples : int
@@ -75,7 +77,7 @@ class ReplayReport:
     """
 
     time_s: np.ndarray
-    offline_mps: np.ndarray
+    replayed_mps: np.ndarray
     recorded_mps: np.ndarray
     skipped_samples: int
     tolerance_mps: float
@@ -91,9 +93,18 @@ class ReplayReport:
         return int(np.count_nonzero(np.isnan(self.recorded_mps)))
 
     @property
+    def missing_replayed(self) -> int:
+        """Return the number of steps the replay gave no command for."""
+        return int(np.count_nonzero(np.isnan(self.replayed_mps)))
+
+    @property
+    def _compared(self) -> np.ndarray:
+        return ~np.isnan(self.recorded_mps) & ~np.isnan(self.replayed_mps)
+
+    @property
     def _different(self) -> np.ndarray:
-        compared = ~np.isnan(self.recorded_mps)
-        difference = np.abs(self.offline_mps - np.where(compared, self.recorded_mps, 0.0))
+        compared = self._compared
+        difference = np.abs(np.where(compared, self.replayed_mps - self.recorded_mps, 0.0))
         return compared & (difference > self.tolerance_mps)
 
     @property
@@ -109,26 +120,51 @@ class ReplayReport:
 
     @property
     def max_abs_difference_mps(self) -> float:
-        """Return the largest |offline - recorded| over the compared steps, m/s."""
-        compared = ~np.isnan(self.recorded_mps)
+        """Return the largest |replayed - recorded| over the compared steps, m/s."""
+        compared = self._compared
         if not compared.any():
             return math.nan
-        return float(np.max(np.abs(self.offline_mps[compared] - self.recorded_mps[compared])))
+        return float(np.max(np.abs(self.replayed_mps[compared] - self.recorded_mps[compared])))
 
     @property
     def identical(self) -> bool:
-        """Return True if every step had a recorded command equal to the offline one."""
-        return self.steps > 0 and self.difference_count == 0 and self.missing_recorded == 0
+        """Return True if every step had a recorded command equal to the replayed one."""
+        return (self.steps > 0 and self.difference_count == 0 and self.missing_recorded == 0
+                and self.missing_replayed == 0)
 
     def summary(self) -> str:
         """Return a one-line account, for a command line."""
         head = (f'{self.steps} steps, {self.skipped_samples} samples skipped, '
                 f'{self.missing_recorded} without recorded command')
-        if self.difference_count == 0:
+        if self.missing_replayed:
+            head += f', {self.missing_replayed} without replayed command'
+        if self.identical:
             return f'{head}: commands identical (tolerance {self.tolerance_mps:g} m/s)'
+        if self.difference_count == 0:
+            return f'{head}: no compared command differs (tolerance {self.tolerance_mps:g} m/s)'
         return (f'{head}: {self.difference_count} commands differ, first at '
                 f't = {self.first_difference_s:.3f} s, max |delta| = '
                 f'{self.max_abs_difference_mps:g} m/s')
+
+
+def pair_commands(steps_ns: Sequence[int], commands: Sequence[Tuple[int, object]]) -> np.ndarray:
+    """
+    Return the command (m/s) paired with each step; NaN where none was recorded.
+
+    ``steps_ns`` are the step times and ``commands`` the (log time ns, Float64) of a
+    bag, both in time order.  Step k takes the first command not taken yet that was
+    received at or after it and no later than step k+1.
+    """
+    paired = np.full(len(steps_ns), np.nan)
+    next_command = 0
+    for k, step_ns in enumerate(steps_ns):
+        while next_command < len(commands) and commands[next_command][0] < step_ns:
+            next_command += 1
+        if next_command < len(commands) and (
+                k + 1 == len(steps_ns) or commands[next_command][0] <= steps_ns[k + 1]):
+            paired[k] = commands[next_command][1].data
+            next_command += 1
+    return paired
 
 
 def _sample_usable(values, config: ControllerConfig) -> bool:
@@ -169,15 +205,29 @@ def replay_offline(bag: Union[RecordedBag, str, Path], config: ControllerConfig,
         output = law.step(Measurements(**dict(zip(_FIELDS, values))), step_ns * 1e-9)
         steps.append(step_ns)
         offline.append(output.velocity_command_mps)
-    recorded = np.full(len(steps), np.nan)
-    next_command = 0
-    for k, step_ns in enumerate(steps):
-        while next_command < len(commands) and commands[next_command][0] < step_ns:
-            next_command += 1
-        if next_command < len(commands) and (
-                k + 1 == len(steps) or commands[next_command][0] <= steps[k + 1]):
-            recorded[k] = commands[next_command][1].data
-            next_command += 1
+    recorded = pair_commands(steps, commands)
     return ReplayReport(time_s=np.array(steps, dtype=float) * 1e-9,
-                        offline_mps=np.array(offline, dtype=float), recorded_mps=recorded,
+                        replayed_mps=np.array(offline, dtype=float), recorded_mps=recorded,
                         skipped_samples=skipped, tolerance_mps=tolerance_mps)
+
+
+def compare_commands(reference: Union[RecordedBag, str, Path],
+                     replayed: Union[RecordedBag, str, Path], *,
+                     tolerance_mps: float = 1e-9) -> ReplayReport:
+    """
+    Compare the commands a controller sent during a replay with the recorded ones.
+
+    ``reference`` is the recorded run, ``replayed`` the bag of commands the replay
+    node recorded (``record_commands``), stamped on the reference's clock.  Both are
+    paired with the reference's complete samples.
+    """
+    if not isinstance(reference, RecordedBag):
+        reference = read_bag(reference, REPLAY_TOPICS)
+    if not isinstance(replayed, RecordedBag):
+        replayed = read_bag(replayed, (VELOCITY_COMMAND,))
+    sets = sample_sets(reference, MEASUREMENT_TOPICS)
+    steps = [max(t for t, _ in s.messages.values()) for s in sets if s.complete]
+    return ReplayReport(time_s=np.array(steps, dtype=float) * 1e-9,
+                        replayed_mps=pair_commands(steps, replayed[VELOCITY_COMMAND]),
+                        recorded_mps=pair_commands(steps, reference[VELOCITY_COMMAND]),
+                        skipped_samples=len(sets) - len(steps), tolerance_mps=tolerance_mps)
