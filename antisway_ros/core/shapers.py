@@ -1,0 +1,242 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Industrial alternatives to the time-optimal law, for the benchmark: open-loop shapers.
+
+Each generates a trolley velocity reference for a move to a target position, with the
+same ``set_target(position_m, t)`` / ``step(measurements, t) -> ControlOutput``
+interface as :class:`antisway_ros.core.law.AntiSwayController`:
+
+* :class:`VelocityStep` — no anti-sway: +-Vmax for ``D / Vmax`` seconds, then 0.
+* :class:`ZVShaper` — that step convolved with the zero-vibration impulses
+  ``[1/2, 1/2]`` at ``[0, pi / w]``, ``w = sqrt(g / L)`` (undamped pendulum):
+  ``D / Vmax + pi tau0`` long, no residual sway on the linear pendulum of length L.
+* :class:`ZVDShaper` — ``[1/4, 1/2, 1/4]`` at ``[0, pi / w, 2 pi / w]``: ``2 pi tau0``
+  longer than the step, less sensitive to a wrong cable length.
+
+The moves are open loop: the start position and the cable length are read from the
+first usable sample after ``set_target``, and the shaper is tuned to that length for
+the whole move (a wrong cable reading mistunes it; that is the point of the
+robustness benchmark).  A target that arrives during a move redirects the *unshaped*
+reference from where that reference has got to, and the shaper goes on filtering it
+with the same tuning, so the move still ends at the new target without residual
+sway on the tuned pendulum.
+
+The command is the mean of the shaped reference over the coming sample period
+(estimated from the interval between steps), so that a drive holding it for one
+period covers exactly the shaped distance although the shaper's edges fall between
+samples.  Units: m, s, m/s.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import List, Optional, Tuple
+
+from .config import ControllerConfig
+from .errors import ParameterError
+from .law import ControlOutput, Mode
+from .plant import Measurements
+
+__all__ = ['ShapedMove', 'VelocityStep', 'ZVShaper', 'ZVDShaper']
+
+
+@dataclass
+class ShapedMove:
+    """
+    One open-loop move: the unshaped reference and the shaper it is filtered with.
+
+    Attributes
+    ----------
+    start_m : float
+        Trolley position at the start of the move, m.
+    target_m : float
+        Where the move ends, m.
+    v_max_mps : float
+        Speed of the unshaped reference, m/s.
+    impulses : tuple of (amplitude, delay s)
+        The shaper, amplitudes summing to 1.
+    segments : list of (t_on s, t_off s, velocity m/s)
+        The unshaped reference: ``velocity`` on ``[t_on, t_off)``, 0 elsewhere.
+
+    """
+
+    start_m: float
+    target_m: float
+    v_max_mps: float
+    impulses: Tuple[Tuple[float, float], ...]
+    segments: List[Tuple[float, float, float]] = field(default_factory=list)
+
+    def velocity(self, t: float) -> float:
+        """Return the shaped velocity reference at time t, m/s."""
+        return sum(a * v for a, d in self.impulses for t_on, t_off, v in self.segments
+                   if t_on + d <= t < t_off + d)
+
+    def position(self, t: float) -> float:
+        """Return the trolley position the shaped reference has reached at time t, m."""
+        return self.start_m + sum(
+            a * v * min(max(t - d - t_on, 0.0), t_off - t_on)
+            for a, d in self.impulses for t_on, t_off, v in self.segments)
+
+    def mean_velocity(self, t0: float, t1: float) -> float:
+        """Return the mean of the shaped reference over [t0, t1], m/s (t1 > t0)."""
+        return (self.position(t1) - self.position(t0)) / (t1 - t0)
+
+    def reference_position(self, t: float) -> float:
+        """Return the position of the unshaped reference at time t, m."""
+        return self.start_m + sum(v * min(max(t - t_on, 0.0), t_off - t_on)
+                                  for t_on, t_off, v in self.segments)
+
+    def redirect(self, target_m: float, t: float) -> None:
+        """Send the unshaped reference from where it is at time t (s) to ``target_m``."""
+        here = self.reference_position(t)
+        self.segments = [(t_on, min(t_off, t), v) for t_on, t_off, v in self.segments
+                         if t_on < t]
+        distance = target_m - here
+        if distance != 0.0:
+            self.segments.append((t, t + abs(distance) / self.v_max_mps,
+                                  math.copysign(self.v_max_mps, distance)))
+        self.target_m = target_m
+
+    @property
+    def acceleration_end_s(self) -> float:
+        """Time the shaped reference reaches full speed on its last segment, s."""
+        return self.segments[-1][0] + self.impulses[-1][1] if self.segments else -math.inf
+
+    @property
+    def braking_start_s(self) -> float:
+        """Time the shaped reference starts to slow down for the end point, s."""
+        return self.segments[-1][1] if self.segments else -math.inf
+
+    @property
+    def end_s(self) -> float:
+        """Time the shaped reference is back at rest at the target, s."""
+        return self.segments[-1][1] + self.impulses[-1][1] if self.segments else -math.inf
+
+
+class _OpenLoopShaper:
+    """
+    Common machinery: targets, the first usable sample, modes and the sampled command.
+
+    Subclasses set ``IMPULSES``: (amplitude, delay in half natural periods pi tau0).
+    """
+
+    IMPULSES: Tuple[Tuple[float, int], ...] = ()
+
+    def __init__(self, config: ControllerConfig = ControllerConfig()):
+        if not isinstance(config, ControllerConfig):
+            raise ParameterError(f'config must be a ControllerConfig, got {type(config)}')
+        self.config = config
+        self.move: Optional[ShapedMove] = None
+        self._pending: Optional[float] = None        # target m, taken up at the next step
+        self._waiting_since: Optional[float] = None  # first step without a usable sample
+        self._t_prev: Optional[float] = None
+        self._period = 0.0
+        self._fault = False
+
+    def set_target(self, position_m: float, t: float = math.nan) -> None:
+        """
+        Accept a new target position (m), taken up at the next step.
+
+        Raises ParameterError if it is non-finite or outside [rail_min_m, rail_max_m].
+        """
+        try:
+            x = float(position_m)
+        except (TypeError, ValueError):
+            raise ParameterError(f'target position must be a number, got {position_m!r}') from None
+        cfg = self.config
+        if not math.isfinite(x):
+            raise ParameterError(f'target position must be finite, got {position_m!r}')
+        if not cfg.rail_min_m <= x <= cfg.rail_max_m:
+            raise ParameterError(f'target position {x:g} m is outside the rail limits '
+                                 f'[{cfg.rail_min_m:g}, {cfg.rail_max_m:g}] m')
+        self._pending = x
+
+    def _usable(self, m: Measurements) -> bool:
+        try:
+            if not (math.isfinite(float(m.trolley_position_m))
+                    and math.isfinite(float(m.cable_length_m))):
+                return False
+        except (TypeError, ValueError):
+            return False
+        return self.config.cable_min_m <= m.cable_length_m <= self.config.cable_max_m
+
+    def _plan(self, target_m: float, m: Measurements, t: float) -> ShapedMove:
+        """Plan a move from the measured position, tuned to the measured cable length."""
+        half_period = math.pi * math.sqrt(m.cable_length_m / self.config.g_mps2)
+        impulses = tuple((a, k * half_period) for a, k in self.IMPULSES)
+        move = ShapedMove(m.trolley_position_m, target_m, self.config.v_max_mps, impulses)
+        move.redirect(target_m, t)
+        return move
+
+    def _take_pending(self, m: Measurements, t: float) -> None:
+        if self.move is not None and t < self.move.end_s:
+            self.move.redirect(self._pending, t)
+        elif self._usable(m):
+            self.move = self._plan(self._pending, m, t)
+        else:
+            # No usable sample to start from: wait, and give up after max_missing_s.
+            if self._waiting_since is None:
+                self._waiting_since = t
+            if t - self._waiting_since > self.config.max_missing_s:
+                self._fault, self._pending, self.move = True, None, None
+            return
+        self._pending = self._waiting_since = None
+        self._fault = False
+
+    def step(self, measurements: Measurements, t: float) -> ControlOutput:
+        """Advance to time t (s) and return the velocity command (m/s) and mode."""
+        if self._t_prev is not None and t > self._t_prev:
+            self._period = t - self._t_prev
+        self._t_prev = t
+        if self._pending is not None:
+            self._take_pending(measurements, t)
+        if self._fault:
+            return ControlOutput(0.0, Mode.FAULT, velocity_level_mps=self.config.v_max_mps)
+        move = self.move
+        if move is None:
+            target = math.nan if self._pending is None else self._pending
+            return ControlOutput(0.0, Mode.IDLE, target_position_m=target,
+                                 velocity_level_mps=self.config.v_max_mps)
+        if t >= move.end_s:
+            mode, command = Mode.SETTLED, 0.0
+        else:
+            if t >= move.braking_start_s:
+                mode = Mode.BRAKING
+            elif t >= move.acceleration_end_s:
+                mode = Mode.CRUISE
+            else:
+                mode = Mode.START
+            command = (move.mean_velocity(t, t + self._period) if self._period > 0.0
+                       else move.velocity(t))
+        return ControlOutput(command, mode, target_position_m=move.target_m,
+                             braking_point_m=move.position(move.braking_start_s),
+                             velocity_level_mps=move.v_max_mps)
+
+
+class VelocityStep(_OpenLoopShaper):
+    """No anti-sway: the plain velocity step, +-Vmax for D / Vmax seconds."""
+
+    IMPULSES = ((1.0, 0),)
+
+
+class ZVShaper(_OpenLoopShaper):
+    """Zero-vibration shaper: impulses 1/2, 1/2 at 0 and pi tau0 (half a period)."""
+
+    IMPULSES = ((0.5, 0), (0.5, 1))
+
+
+class ZVDShaper(_OpenLoopShaper):
+    """Zero-vibration-derivative shaper: 1/4, 1/2, 1/4 at 0, pi tau0 and 2 pi tau0."""
+
+    IMPULSES = ((0.25, 0), (0.5, 1), (0.25, 2))
