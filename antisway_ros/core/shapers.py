@@ -89,7 +89,11 @@ class ShapedMove:
             for a, d in self.impulses for t_on, t_off, v in self.segments)
 
     def mean_velocity(self, t0: float, t1: float) -> float:
-        """Return the mean of the shaped reference over [t0, t1], m/s (t1 > t0)."""
+        """Return the mean of the shaped reference over [t0, t1), m/s (t1 > t0)."""
+        edges = (e for a, d in self.impulses for t_on, t_off, _ in self.segments
+                 for e in (t_on + d, t_off + d))
+        if not any(t0 < e < t1 for e in edges):
+            return self.velocity(t0)   # exact level, free of the rounding of a difference
         return (self.position(t1) - self.position(t0)) / (t1 - t0)
 
     def reference_position(self, t: float) -> float:
