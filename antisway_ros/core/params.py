@@ -36,6 +36,7 @@ class ParamSpec:
     ``low_open``, which excludes the lower bound, e.g. a strictly positive speed).
     ``choices`` lists the allowed values of a string parameter.
     ``runtime`` says whether a running node may accept a change.
+    ``allow_inf`` admits +inf (for example an ideal drive's acceleration limit).
     """
 
     name: str
@@ -47,6 +48,7 @@ class ParamSpec:
     low_open: bool = False
     choices: Tuple[str, ...] = ()
     runtime: bool = True
+    allow_inf: bool = False
 
     @property
     def kind(self) -> type:
@@ -91,6 +93,8 @@ def check_value(spec: ParamSpec, value: Any, *, where: str = '') -> Any:
         value = int(value)
     else:
         value = float(value)
+    if math.isinf(value) and value > 0 and spec.allow_inf:
+        return value
     if not math.isfinite(value):
         raise ParameterError(f'{field} must be finite, in {spec.range_text()}, got {value!r}')
     too_low = spec.low is not None and (value <= spec.low if spec.low_open else value < spec.low)

@@ -174,20 +174,31 @@ class DrivePhase:
         Solve hold(current, tau1), hold(second, tau2), switch to final -> zero residual.
 
         Returns (tau1, tau2) with tau1 >= -0.05 and 0 <= tau2 <= pi + 0.5, or None when
-        no such plan exists from this state (the relay then decides).
+        no such plan exists from this state (the relay then decides).  Newton starts
+        from ``guess`` (the previous sample's plan), else from the ideal geometry, else
+        from the best point of a coarse grid: a slow drive moves the solution far from
+        the ideal one.
         """
-        if guess is None:
-            guess = self._ideal_guess(s, second, final)
-            if guess is None:
-                return None
-        x = [guess[0], guess[1]]
+        seeds = [guess] if guess is not None else []
+        seeds.append(self._ideal_guess(s, second, final))
+        for seed in seeds:
+            if seed is not None:
+                plan = self._newton(s, second, final, seed, max_first)
+                if plan is not None:
+                    return plan
+        return self._newton(s, second, final, self._grid_guess(s, second, final), max_first)
+
+    def _newton(self, s: PhaseState, second: float, final: float, seed: Tuple[float, float],
+                max_first: float) -> Optional[Tuple[float, float]]:
+        x = [seed[0], seed[1]]
+        levels = (s.level, second)
         for _ in range(12):
-            f = self.run(s, (s.level, second), x, final).zc
+            f = self.run(s, levels, x, final).zc
             if abs(f) < 1e-11:
                 break
             eps = 1e-6
-            f1 = self.run(s, (s.level, second), (x[0] + eps, x[1]), final).zc
-            f2 = self.run(s, (s.level, second), (x[0], x[1] + eps), final).zc
+            f1 = self.run(s, levels, (x[0] + eps, x[1]), final).zc
+            f2 = self.run(s, levels, (x[0], x[1] + eps), final).zc
             a, c = (f1.real - f.real) / eps, (f1.imag - f.imag) / eps
             b, d = (f2.real - f.real) / eps, (f2.imag - f.imag) / eps
             det = a * d - b * c
@@ -200,14 +211,27 @@ class DrivePhase:
             x = [x[0] - scale * dx0, x[1] - scale * dx1]
         else:
             return None
-        f = self.run(s, (s.level, second), x, final).zc
-        if abs(f) > 1e-8 or not (-0.05 <= x[0] <= max_first) or not (0.0 <= x[1] <= math.pi + 0.5):
+        f = self.run(s, levels, x, final).zc
+        if abs(f) > 1e-8 or not (-0.05 <= x[0] <= max_first) or not (
+                0.0 <= x[1] <= math.pi + 0.5):
             return None
         return x[0], x[1]
 
+    def _grid_guess(self, s: PhaseState, second: float, final: float) -> Tuple[float, float]:
+        """Return the best point of a coarse grid over tau1 in [0, 2 pi), tau2 in [0, pi]."""
+        best = None
+        for i in range(16):
+            t1 = TWO_PI * i / 16
+            for k in range(1, 9):
+                t2 = math.pi * k / 8
+                r = abs(self.run(s, (s.level, second), (t1, t2), final).zc)
+                if best is None or r < best[0]:
+                    best = (r, t1, t2)
+        return best[1], best[2]
+
     def _ideal_guess(self, s: PhaseState, second: float,
                      final: float) -> Optional[Tuple[float, float]]:
-        """Start Newton from the ideal geometry: two circles, first meeting clockwise."""
+        """Start Newton from the ideal geometry: two circles, the shorter plan."""
         p = s.point
         c1, c2 = s.level, second
         r1 = abs(p - c1)
@@ -225,7 +249,7 @@ class DrivePhase:
             q = complex(c1 + x, sign * math.sqrt(h2))
             t1 = clockwise_angle(p, q, c1)
             t2 = clockwise_angle(q, final, c2) if abs(q - final) > 1e-12 else 0.0
-            if best is None or t1 < best[0]:
+            if t2 <= math.pi + 0.5 and (best is None or t1 + t2 < best[0] + best[1]):
                 best = (t1, t2)
         return best
 

@@ -1,0 +1,232 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Scenarios as data: one YAML file describes a run of the closed-loop simulator.
+
+Fields (every one optional except where noted; units in the names)::
+
+    name: nominal_20m                  # defaults to the file name
+    description: free text
+    duration_s: 30.0                   # simulated time, s
+    seed: 1                            # sensor-noise seed (same seed, same run)
+    targets:                           # required: (time, position) set-points
+      - {time_s: 0.5, position_m: 20.0}
+    plant:                             # the simulated gantry, see PLANT_PARAMETERS
+      cable_length_m: 10.0
+      drive: {lag_s: 0.05, accel_limit_mps2: 3.0}        # DRIVE_PARAMETERS
+      sensors: {rate_hz: 100, angle_noise_rad: 0.0005}   # SENSOR_PARAMETERS
+      hoist: [{start_s: 3.0, to_m: 4.0, speed_mps: 0.5}] # cable-length profile
+      gusts: [{start_s: 12.0, duration_s: 2.0, force_n: 800.0}]
+    controller: {v_max_mps: 1.0}       # CONTROLLER_PARAMETERS overrides
+    tolerances: {position_m: 0.01, sway_m: 0.02}         # for transfer_time_s
+
+Unless the controller section sets them, the controller's drive model
+(``drive_lag_s``, ``drive_accel_limit_mps2``) is the plant's drive: a controller
+configured for the drive it runs on.  A malformed file raises ScenarioError naming the
+field and the allowed range.
+"""
+
+from dataclasses import dataclass, field
+import math
+import os
+from typing import Any, Mapping, Tuple
+
+import yaml
+
+from .config import ControllerConfig
+from .drive import DriveModel
+from .errors import ParameterError, ScenarioError
+from .params import check_mapping, ParamSpec
+from .plant import Gust, HoistMove, PlantConfig, SensorModel
+
+__all__ = ['Scenario', 'PLANT_PARAMETERS', 'DRIVE_PARAMETERS', 'SENSOR_PARAMETERS']
+
+PLANT_PARAMETERS = (
+    ParamSpec('trolley_position_m', 0.0, 'Initial trolley position', 'm', -1.0e4, 1.0e4),
+    ParamSpec('trolley_velocity_mps', 0.0, 'Initial trolley velocity', 'm/s', -10.0, 10.0),
+    ParamSpec('cable_length_m', 10.0, 'Initial cable length', 'm', 0.0, 1000.0, low_open=True),
+    ParamSpec('sway_angle_rad', 0.0, 'Initial sway angle (+ = load toward +x)', 'rad',
+              -1.5, 1.5),
+    ParamSpec('sway_rate_radps', 0.0, 'Initial sway rate', 'rad/s', -10.0, 10.0),
+    ParamSpec('g_mps2', 9.80665, 'Gravity', 'm/s^2', 0.0, 30.0, low_open=True),
+    ParamSpec('load_mass_kg', 1000.0, 'Load mass (for gust forces)', 'kg', 0.0, 1.0e6,
+              low_open=True),
+    ParamSpec('integration_step_s', 0.002, 'RK4 step of the plant', 's', 0.0, 0.05,
+              low_open=True),
+)
+DRIVE_PARAMETERS = (
+    ParamSpec('lag_s', 0.05, 'Speed-loop time constant', 's', 0.0, 2.0),
+    ParamSpec('accel_limit_mps2', 3.0, 'Ramp-generator acceleration limit (.inf = ideal)',
+              'm/s^2', 0.0, 1.0e6, low_open=True, allow_inf=True),
+    ParamSpec('velocity_limit_mps', 5.0, 'Largest speed the drive accepts', 'm/s', 0.0, 100.0,
+              low_open=True),
+)
+SENSOR_PARAMETERS = (
+    ParamSpec('rate_hz', 100.0, 'Sampling (and control) rate', 'Hz', 1.0, 10000.0),
+    ParamSpec('angle_noise_rad', 0.0005, 'Angle sensor noise (std)', 'rad', 0.0, 1.0),
+    ParamSpec('angle_bias_rad', 0.0, 'Angle sensor bias', 'rad', -1.0, 1.0),
+    ParamSpec('velocity_noise_mps', 0.002, 'Velocity sensor noise (std)', 'm/s', 0.0, 10.0),
+    ParamSpec('position_noise_m', 0.0005, 'Position sensor noise (std)', 'm', 0.0, 10.0),
+    ParamSpec('cable_length_noise_m', 0.005, 'Cable-length sensor noise (std)', 'm', 0.0, 10.0),
+    ParamSpec('cable_length_scale_error', 0.0, 'Relative error of the cable-length reading '
+              '(0.2 = reads 20 % long)', '', -0.9, 10.0),
+)
+_HOIST = (ParamSpec('start_s', 0.0, 'Hoisting starts', 's', 0.0, 1.0e5),
+          ParamSpec('to_m', 10.0, 'Cable length to reach', 'm', 0.0, 1000.0, low_open=True),
+          ParamSpec('speed_mps', 0.5, 'Hoisting speed', 'm/s', 0.0, 100.0, low_open=True))
+_GUST = (ParamSpec('start_s', 0.0, 'Gust starts', 's', 0.0, 1.0e5),
+         ParamSpec('duration_s', 1.0, 'Gust duration', 's', 0.0, 1.0e5),
+         ParamSpec('force_n', 0.0, 'Horizontal force on the load (+x)', 'N', -1.0e7, 1.0e7))
+_TARGET = (ParamSpec('time_s', 0.0, 'When the target is sent', 's', 0.0, 1.0e5),
+           ParamSpec('position_m', 0.0, 'Target trolley position', 'm', -1.0e4, 1.0e4))
+_TOP = (ParamSpec('duration_s', 30.0, 'Simulated time', 's', 0.0, 1.0e5, low_open=True),
+        ParamSpec('seed', 0, 'Noise seed', '', 0, 2 ** 31 - 1))
+_TOLERANCES = (ParamSpec('position_m', 0.01, 'Settled: trolley within this of the target',
+                         'm', 0.0, 10.0, low_open=True),
+               ParamSpec('sway_m', 0.02, 'Settled: sway amplitude below this', 'm', 0.0, 10.0,
+                         low_open=True))
+_KEYS = ('name', 'description', 'duration_s', 'seed', 'targets', 'plant', 'controller',
+         'tolerances')
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One simulated run: plant, controller configuration, targets, duration, seed."""
+
+    name: str
+    plant: PlantConfig
+    controller: ControllerConfig
+    targets: Tuple[Tuple[float, float], ...]
+    duration_s: float = 30.0
+    seed: int = 0
+    position_tolerance_m: float = 0.01
+    sway_tolerance_m: float = 0.02
+    description: str = ''
+    source: str = field(default='', compare=False)
+
+    @classmethod
+    def load(cls, path: str) -> 'Scenario':
+        """Read and validate a scenario YAML file."""
+        try:
+            with open(path, encoding='utf-8') as f:
+                data = yaml.safe_load(f)
+        except OSError as e:
+            raise ScenarioError(f'{path}: cannot read scenario file ({e.strerror})') from None
+        except yaml.YAMLError as e:
+            mark = getattr(e, 'problem_mark', None)
+            where = f' at line {mark.line + 1}' if mark is not None else ''
+            raise ScenarioError(f'{path}: not valid YAML{where}') from None
+        default_name = os.path.splitext(os.path.basename(path))[0]
+        try:
+            return cls.from_dict(data, default_name=default_name, source=path)
+        except ScenarioError as e:
+            raise ScenarioError(f'{path}: {e}') from None
+
+    @classmethod
+    def from_dict(cls, data: Any, *, default_name: str = 'scenario',
+                  source: str = '') -> 'Scenario':
+        """Validate a scenario given as a mapping (see the module docstring)."""
+        if not isinstance(data, Mapping):
+            raise ScenarioError('a scenario must be a mapping of fields, got '
+                                f'{type(data).__name__}')
+        unknown = sorted(set(data) - set(_KEYS))
+        if unknown:
+            raise ScenarioError(f'unknown field(s) {", ".join(map(str, unknown))}; known: '
+                                f'{", ".join(_KEYS)}')
+        try:
+            top = _checked(_TOP, {k: data[k] for k in ('duration_s', 'seed') if k in data}, '')
+            plant = _plant(data.get('plant', {}))
+            controller = _controller(data.get('controller', {}), plant.drive)
+            targets = _targets(data.get('targets'), controller)
+            tol = _checked(_TOLERANCES, _mapping(data.get('tolerances', {}), 'tolerances'),
+                           'tolerances.')
+        except ParameterError as e:
+            raise ScenarioError(str(e)) from None
+        name = data.get('name', default_name)
+        return cls(name=str(name), plant=plant, controller=controller, targets=targets,
+                   duration_s=top['duration_s'], seed=top['seed'],
+                   position_tolerance_m=tol['position_m'], sway_tolerance_m=tol['sway_m'],
+                   description=str(data.get('description', '')), source=source)
+
+
+def _mapping(value: Any, where: str) -> Mapping:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ScenarioError(f'{where} must be a mapping, got {type(value).__name__}')
+    return value
+
+
+def _checked(specs, values: Mapping, where: str) -> dict:
+    return check_mapping(specs, dict(values), where=where)
+
+
+def _items(value: Any, where: str, specs) -> list:
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise ScenarioError(f'{where} must be a list, got {type(value).__name__}')
+    required = tuple(s.name for s in specs)
+    out = []
+    for i, item in enumerate(value):
+        item = _mapping(item, f'{where}[{i}]')
+        missing = [k for k in required if k not in item]
+        if missing:
+            raise ScenarioError(f'{where}[{i}] needs {", ".join(missing)}')
+        out.append(_checked(specs, item, f'{where}[{i}].'))
+    return out
+
+
+def _plant(value: Any) -> PlantConfig:
+    plant = dict(_mapping(value, 'plant'))
+    drive = _checked(DRIVE_PARAMETERS, _mapping(plant.pop('drive', {}), 'plant.drive'),
+                     'plant.drive.')
+    sensors = _checked(SENSOR_PARAMETERS, _mapping(plant.pop('sensors', {}), 'plant.sensors'),
+                       'plant.sensors.')
+    hoist = [HoistMove(**h) for h in _items(plant.pop('hoist', None), 'plant.hoist', _HOIST)]
+    gusts = [Gust(**g) for g in _items(plant.pop('gusts', None), 'plant.gusts', _GUST)]
+    fields = _checked(PLANT_PARAMETERS, plant, 'plant.')
+    config = PlantConfig(drive=DriveModel(**drive), sensors=SensorModel(**sensors),
+                         hoist=tuple(hoist), gusts=tuple(gusts), **fields)
+    # The hoisting profile is checked for overlaps when it is built.
+    from .plant import CableProfile
+    CableProfile(config.cable_length_m, config.hoist)
+    return config
+
+
+def _controller(value: Any, drive: DriveModel) -> ControllerConfig:
+    overrides = dict(_mapping(value, 'controller'))
+    overrides.setdefault('drive_lag_s', drive.lag_s)
+    if not math.isinf(drive.accel_limit_mps2):
+        overrides.setdefault('drive_accel_limit_mps2', drive.accel_limit_mps2)
+    else:
+        overrides.setdefault('drive_accel_limit_mps2', 1.0e6)
+    return ControllerConfig.from_mapping(overrides)
+
+
+def _targets(value: Any, controller: ControllerConfig) -> Tuple[Tuple[float, float], ...]:
+    if value is None:
+        raise ScenarioError('targets is required: a list of {time_s, position_m}')
+    items = _items(value, 'targets', _TARGET)
+    if not items:
+        raise ScenarioError('targets must hold at least one {time_s, position_m}')
+    out = []
+    for i, item in enumerate(items):
+        x = item['position_m']
+        if not controller.rail_min_m <= x <= controller.rail_max_m:
+            raise ScenarioError(f'targets[{i}].position_m = {x:g} m is outside the rail limits '
+                                f'[{controller.rail_min_m:g}, {controller.rail_max_m:g}] m '
+                                '(controller.rail_min_m/rail_max_m)')
+        out.append((item['time_s'], x))
+    return tuple(sorted(out))
