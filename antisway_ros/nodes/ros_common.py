@@ -36,9 +36,9 @@ from ..core.errors import AntiswayError, ParameterError
 from ..core.params import check_mapping, ParamSpec
 from ..interfaces import QosSpec, TopicSpec
 
-__all__ = ['qos_profile', 'message_class', 'parameter_descriptor', 'declare_parameter_table',
-           'parameter_values', 'validate_parameter_updates', 'usage_text', 'wants_help',
-           'run_node', 'EXIT_CONFIG_ERROR', 'MEASUREMENT_FIELDS']
+__all__ = ['qos_profile', 'message_class', 'allowed_text', 'parameter_descriptor',
+           'declare_parameter_table', 'parameter_values', 'validate_parameter_updates',
+           'usage_text', 'wants_help', 'run_node', 'EXIT_CONFIG_ERROR', 'MEASUREMENT_FIELDS']
 
 #: Exit status of a node whose parameters are invalid at start-up.
 EXIT_CONFIG_ERROR = 2
@@ -65,23 +65,32 @@ def message_class(topic: TopicSpec) -> type:
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
+def allowed_text(spec: ParamSpec) -> str:
+    """Return the allowed values of a parameter in words (descriptor, --help, YAML)."""
+    if spec.kind is str and not spec.choices:
+        return 'any text'
+    if spec.kind is int and spec.low is not None and spec.high is not None:
+        return f'[{int(spec.low)}, {int(spec.high)}]' + (f' {spec.unit}' if spec.unit else '')
+    return spec.range_text() + (' or .inf' if spec.allow_inf else '')
+
+
 def parameter_descriptor(spec: ParamSpec) -> ParameterDescriptor:
     """
     Return the ParameterDescriptor of a ParamSpec.
 
     The description carries the unit and the allowed range; numeric ranges become
     FloatingPointRange / IntegerRange with step 0 (any value, no grid).  An open lower
-    bound cannot be expressed by a ROS range, so the node's validation callback
-    enforces it (``additional_constraints`` says so).
+    bound, or a float range that also admits +inf, cannot be expressed by a ROS range,
+    so the node's validation enforces those (``additional_constraints`` says so).
     """
     unit = f' [{spec.unit}]' if spec.unit else ''
     descriptor = ParameterDescriptor(
         name=spec.name,
         description=f'{spec.description}{unit}',
-        additional_constraints=f'allowed: {spec.range_text()}',
+        additional_constraints=f'allowed: {allowed_text(spec)}',
         read_only=not spec.runtime)
     if spec.low is not None and spec.high is not None:
-        if spec.kind is float:
+        if spec.kind is float and not spec.allow_inf:
             descriptor.floating_point_range = [
                 FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high),
                                    step=0.0)]
@@ -167,7 +176,7 @@ def usage_text(executable: str, summary: str, specs: Sequence[ParamSpec],
     lines += ['', 'parameters (--ros-args -p name:=value, or --params-file FILE):']
     for spec in specs:
         mode = '' if spec.runtime else ', read-only'
-        lines.append(f'  {spec.name} = {spec.default!r}  ({spec.range_text()}{mode})')
+        lines.append(f'  {spec.name} = {spec.default!r}  ({allowed_text(spec)}{mode})')
         lines.append(f'      {spec.description}')
     return '\n'.join(lines)
 

@@ -1,0 +1,298 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The simulated gantry node: ``ros2 run antisway_ros sim_gantry``.
+
+A thin adapter around :class:`antisway_ros.core.plant.GantryPlant`: each sample it
+publishes the four sensor readings, the true state and (every ``marker_every`` samples)
+RViz markers, and it holds the last velocity command between samples.
+
+Timing modes
+------------
+* Real time (``use_sim_clock: false``): a wall timer at the sensor rate, stamps from
+  the node clock.
+* Sim time, lockstep (``use_sim_clock: true, lockstep: true``, the deterministic
+  mode): the node publishes ``/clock`` itself and runs as fast as the controller
+  answers.  Sample k: publish ``/clock`` = t_k, then the readings of t_k; the velocity
+  command received next answers it (the controller publishes exactly one command per
+  complete sample); then advance the plant one period with that command and publish
+  sample k+1.  This is the order of :func:`antisway_ros.core.simulator.run_scenario`
+  (measure, law step, advance), so the same scenario and seed give the same run.  If no
+  command arrives within ``lockstep_timeout_s`` of wall time (no controller), the
+  plant advances with the held command.  Everything happens in callbacks (command
+  subscription, wall timers), so it works in one executor with the controller as well
+  as across processes.
+* Sim time, paced (``use_sim_clock: true, lockstep: false``): a wall timer advancing
+  ``real_time_factor`` simulated seconds per wall second, publishing ``/clock``.
+
+Caveat of lockstep across processes: a command that arrives after its sample timed out
+is taken as the answer to the next sample (the command carries no stamp), so keep the
+timeout well above the controller's response time.
+"""
+
+from dataclasses import replace
+import math
+from typing import Optional
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from visualization_msgs.msg import Marker, MarkerArray
+
+from .ros_common import (declare_parameter_table, MEASUREMENT_FIELDS, qos_profile, run_node,
+                         usage_text)
+from .. import interfaces
+from ..core.drive import DriveModel
+from ..core.params import ParamSpec
+from ..core.plant import GantryPlant, PlantConfig, SensorModel
+from ..core.scenario import DRIVE_PARAMETERS, PLANT_PARAMETERS, Scenario, SENSOR_PARAMETERS
+
+__all__ = ['SimGantryNode', 'PARAMETERS', 'PLANT_PARAMETER_SPECS', 'main',
+           'plant_from_parameters']
+
+_WARN_PERIOD_S = 1.0
+#: Delay before the first sample, s of wall time: lets the nodes of one process be built.
+_START_DELAY_S = 0.01
+
+
+def _fixed(specs, prefix=''):
+    """Read-only node parameters from a scenario table (the plant is built once)."""
+    return tuple(replace(s, name=prefix + s.name, runtime=False) for s in specs)
+
+
+#: The plant's parameters: the scenario file's tables, ``drive.*`` and ``sensors.*``
+#: nested as in a scenario file's ``plant`` section (ranges written once, there).
+PLANT_PARAMETER_SPECS = (_fixed(PLANT_PARAMETERS) + _fixed(DRIVE_PARAMETERS, 'drive.')
+                         + _fixed(SENSOR_PARAMETERS, 'sensors.'))
+
+PARAMETERS = (
+    ParamSpec('scenario', '', 'Scenario file (YAML, antisway_ros.core.scenario): when set, '
+              'the plant (initial state, drive, sensors, hoisting profile, gusts) and the '
+              "seed come from it and this node's plant parameters are ignored; '' = use "
+              'them (constant cable length: hoisting and gusts need a scenario file)',
+              runtime=False),
+) + PLANT_PARAMETER_SPECS + (
+    ParamSpec('seed', 0, 'Seed of the sensor noise (same seed, same run)', '', 0,
+              2 ** 31 - 1, runtime=False),
+    ParamSpec('use_sim_clock', False, 'Publish /clock with the simulated time (run the other '
+              'nodes with use_sim_time:=true); false = real time', runtime=False),
+    ParamSpec('lockstep', True, 'With use_sim_clock: advance one sample per velocity command, '
+              'as fast as the controller answers (deterministic); false = paced by '
+              'real_time_factor. Ignored in real time', runtime=False),
+    ParamSpec('lockstep_timeout_s', 1.0, 'Lockstep: wall time to wait for the command '
+              'answering a sample before advancing with the held command (no controller)',
+              's', 0.0, 60.0, low_open=True, runtime=False),
+    ParamSpec('real_time_factor', 1.0, 'Simulated seconds per wall second when not in '
+              'lockstep', '', 0.0, 1000.0, low_open=True, runtime=False),
+    ParamSpec('marker_every', 5, 'Publish the markers every n-th sample', '', 1, 10000,
+              runtime=False),
+)
+
+USAGE = usage_text(
+    'sim_gantry', 'Simulated gantry crane (node sim_gantry): nonlinear pendulum, drive, '
+    'hoisting and sensors of antisway_ros.core.plant.', PARAMETERS,
+    subscribes=(interfaces.VELOCITY_COMMAND,),
+    publishes=interfaces.MEASUREMENT_TOPICS + (interfaces.TRUE_STATE, interfaces.MARKERS,
+                                               interfaces.CLOCK))
+
+
+def plant_from_parameters(values: dict) -> tuple:
+    """
+    Return (PlantConfig, seed) from the node's parameter values.
+
+    A scenario file, when named, supplies both; raises ScenarioError or ParameterError.
+    """
+    if values['scenario']:
+        scenario = Scenario.load(values['scenario'])
+        return scenario.plant, scenario.seed
+
+    def section(specs, prefix=''):
+        return {s.name: values[prefix + s.name] for s in specs}
+
+    config = PlantConfig(drive=DriveModel(**section(DRIVE_PARAMETERS, 'drive.')),
+                         sensors=SensorModel(**section(SENSOR_PARAMETERS, 'sensors.')),
+                         **section(PLANT_PARAMETERS))
+    return config, values['seed']
+
+
+def _time_msg(nanoseconds: int) -> Time:
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+class SimGantryNode(Node):
+    """
+    ROS adapter of the simulated gantry (node name ``sim_gantry``).
+
+    Keyword arguments go to :class:`rclpy.node.Node`.  Raises ParameterError or
+    ScenarioError when the parameters or the scenario file are invalid.
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__('sim_gantry', **kwargs)
+        values = declare_parameter_table(self, PARAMETERS)
+        config, seed = plant_from_parameters(values)
+        self._plant = GantryPlant(config, seed)
+        self._period_s = 1.0 / config.sensors.rate_hz
+        self._sim_clock = values['use_sim_clock']
+        self._lockstep = self._sim_clock and values['lockstep']
+        self._marker_every = values['marker_every']
+        self._samples = 0
+        self._commands = 0
+        self._ignored_commands = 0
+        self._pending: Optional[float] = None
+        self._awaiting = False
+        self._timeout_s = values['lockstep_timeout_s']
+
+        self._measurement_pubs = [
+            self.create_publisher(Float64, topic.name, qos_profile(topic.qos))
+            for topic in interfaces.MEASUREMENT_TOPICS]
+        self._true_state_pub = self.create_publisher(
+            JointState, interfaces.TRUE_STATE.name, qos_profile(interfaces.TRUE_STATE.qos))
+        self._markers_pub = self.create_publisher(
+            MarkerArray, interfaces.MARKERS.name, qos_profile(interfaces.MARKERS.qos))
+        self._clock_pub = (self.create_publisher(ClockMsg, interfaces.CLOCK.name,
+                                                 qos_profile(interfaces.CLOCK.qos))
+                           if self._sim_clock else None)
+        self._command_sub = self.create_subscription(
+            Float64, interfaces.VELOCITY_COMMAND.name, self._on_command,
+            qos_profile(interfaces.VELOCITY_COMMAND.qos))
+
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        if self._lockstep:
+            self._start_timer = self.create_timer(_START_DELAY_S, self._on_start, clock=wall)
+            self._watchdog = self.create_timer(self._timeout_s, self._on_watchdog, clock=wall,
+                                               autostart=False)
+        else:
+            wall_period = self._period_s / (values['real_time_factor'] if self._sim_clock
+                                            else 1.0)
+            self._tick_timer = self.create_timer(wall_period, self._on_tick, clock=wall)
+
+    # -- read-only views (for tests and the demo) ---------------------------------------
+    @property
+    def plant(self) -> GantryPlant:
+        """Return the simulated gantry (read it, do not step it)."""
+        return self._plant
+
+    @property
+    def samples_published(self) -> int:
+        """Return the number of samples published (sample k is the state at k / rate)."""
+        return self._samples
+
+    @property
+    def commands_received(self) -> int:
+        """Return the number of velocity command messages received."""
+        return self._commands
+
+    @property
+    def period_s(self) -> float:
+        """Return the sample period, s."""
+        return self._period_s
+
+    # -- stepping ----------------------------------------------------------------------
+    def _on_command(self, msg: Float64) -> None:
+        self._commands += 1
+        if not math.isfinite(msg.data):
+            self._ignored_commands += 1
+            self.get_logger().warning(
+                f'non-finite velocity command {msg.data!r} ignored; the drive holds '
+                f'{self._plant.state.command_mps:g} m/s ({self._ignored_commands} so far)',
+                throttle_duration_sec=_WARN_PERIOD_S)
+        self._pending = msg.data
+        if self._awaiting:
+            self._advance_and_publish()
+
+    def _on_start(self) -> None:
+        self.destroy_timer(self._start_timer)
+        self._publish_sample()
+
+    def _on_watchdog(self) -> None:
+        if self._awaiting:
+            self.get_logger().warning(
+                f'no velocity command within {self._timeout_s:g} s (wall) after sample '
+                f'{self._samples - 1}; advancing with the held command',
+                throttle_duration_sec=_WARN_PERIOD_S)
+            self._advance_and_publish()
+
+    def _on_tick(self) -> None:
+        if self._samples:
+            self._advance()
+        self._publish_sample()
+
+    def _advance(self) -> None:
+        # A non-finite command goes to the plant too: it ignores and counts it.
+        command = self._pending if self._pending is not None else self._plant.state.command_mps
+        self._pending = None
+        self._plant.advance(command, self._period_s)
+
+    def _advance_and_publish(self) -> None:
+        self._advance()
+        self._publish_sample()
+
+    def _publish_sample(self) -> None:
+        state = self._plant.state
+        if self._sim_clock:
+            # Sample k is at k / rate, computed as the core simulator computes it.
+            stamp = _time_msg(round(self._samples * self._period_s * 1e9))
+            self._clock_pub.publish(ClockMsg(clock=stamp))
+        else:
+            stamp = self.get_clock().now().to_msg()
+        reading = self._plant.measure()
+        for pub, field in zip(self._measurement_pubs, MEASUREMENT_FIELDS):
+            pub.publish(Float64(data=float(getattr(reading, field))))
+        joints = JointState(name=['trolley', 'hoist', 'sway'],
+                            position=[state.trolley_position_m, state.cable_length_m,
+                                      state.sway_angle_rad],
+                            velocity=[state.trolley_velocity_mps, state.cable_rate_mps,
+                                      state.sway_rate_radps])
+        joints.header.stamp = stamp
+        self._true_state_pub.publish(joints)
+        if self._samples % self._marker_every == 0:
+            self._markers_pub.publish(self._markers(state, stamp))
+        self._samples += 1
+        if self._lockstep:
+            self._awaiting = True
+            self._watchdog.reset()
+
+    @staticmethod
+    def _markers(state, stamp: Time) -> MarkerArray:
+        x, length, theta = state.trolley_position_m, state.cable_length_m, state.sway_angle_rad
+        trolley = Point(x=x, y=0.0, z=0.0)
+        load = Point(x=x + length * math.sin(theta), y=0.0, z=-length * math.cos(theta))
+        markers = []
+        for ident, kind, position, scale, rgb in (
+                (0, Marker.CUBE, trolley, (0.8, 0.5, 0.3), (0.2, 0.4, 0.9)),
+                (1, Marker.LINE_STRIP, None, (0.03, 0.0, 0.0), (0.1, 0.1, 0.1)),
+                (2, Marker.SPHERE, load, (0.5, 0.5, 0.5), (0.9, 0.5, 0.1))):
+            marker = Marker(ns='gantry', id=ident, type=kind, action=Marker.ADD)
+            marker.header.frame_id = 'world'
+            marker.header.stamp = stamp
+            marker.pose.orientation.w = 1.0
+            if position is None:
+                marker.points = [trolley, load]
+            else:
+                marker.pose.position = position
+            marker.scale.x, marker.scale.y, marker.scale.z = scale
+            marker.color.r, marker.color.g, marker.color.b = rgb
+            marker.color.a = 1.0
+            markers.append(marker)
+        return MarkerArray(markers=markers)
+
+
+def main(args=None) -> int:
+    """Run the simulated gantry until Ctrl-C (``--help`` lists topics and parameters)."""
+    return run_node(SimGantryNode, USAGE, args)
