@@ -22,21 +22,34 @@ expectation for the offline replay.
 """
 
 import math
+from pathlib import Path
+import subprocess
+import sys
+import time
 
 from antisway_ros import interfaces
 from antisway_ros.bag import BagWriter, read_bag
 from antisway_ros.bag.reader import run_series
-from antisway_ros.bag.replay_offline import replay_offline
+from antisway_ros.bag.replay_offline import compare_commands, replay_offline
 from antisway_ros.core.config import ControllerConfig
+from antisway_ros.core.errors import BagError
 from antisway_ros.core.law import AntiSwayController
 from antisway_ros.core.plant import PlantConfig
 from antisway_ros.core.simulator import run_closed_loop
+from antisway_ros.nodes.controller import ControllerNode
+from antisway_ros.nodes.replay import ReplayNode
+from antisway_ros.nodes.ros_common import qos_profile
 import numpy as np
 import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, String
 
+REPO_ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ControllerConfig()
 TARGET = (0.5, 5.0)  # (s, m)
 DURATION_S = 9.0
@@ -165,3 +178,103 @@ def test_offline_replay_skips_a_sample_with_a_lost_reading(taped_run, tmp_path):
     # The law never saw sample 100; from there on it may legitimately differ.
     assert np.array_equal(report.replayed_mps[:100], report.recorded_mps[:100])
     assert report.missing_recorded == 0
+
+
+# -- the replay node -------------------------------------------------------------------
+
+@pytest.fixture
+def ros():
+    context = Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+
+    def add(node):
+        nodes.append(node)
+        executor.add_node(node)
+        return node
+    yield context, executor, add
+    for node in nodes:
+        executor.remove_node(node)
+        node.destroy_node()
+    executor.shutdown()
+    context.try_shutdown()
+
+
+def replay_node(context, **parameters):
+    return ReplayNode(context=context, parameter_overrides=[
+        Parameter(name, value=value) for name, value in parameters.items()])
+
+
+def test_sim_time_lockstep_replay_to_the_controller_node_gets_the_recorded_commands(
+        ros, taped_run, tmp_path):
+    _, messages = taped_run
+    context, executor, add = ros
+    bag = write_tape(tmp_path / 'run', messages)
+    add(ControllerNode(context=context, parameter_overrides=[
+        Parameter('use_sim_time', value=True)]))
+    replay = add(replay_node(context, bag=str(bag), publish_clock=True,
+                             record_commands=str(tmp_path / 'commands')))
+    executor.spin_until_future_complete(replay.finished, timeout_sec=120.0)
+    assert replay.finished.done()
+    replay.close()
+    report = compare_commands(bag, tmp_path / 'commands')
+    assert replay.lockstep_timeouts == 0
+    assert report.identical, report.summary()
+
+
+def short_bag(tmp_path, messages, samples):
+    end_ns = samples * 10_000_000
+    return write_tape(tmp_path / 'short', [m for m in messages if m[1] < end_ns])
+
+
+def test_wall_time_replay_publishes_every_recorded_message_in_order(ros, taped_run, tmp_path):
+    _, messages = taped_run
+    context, executor, add = ros
+    bag = short_bag(tmp_path, messages, 20)
+    listener = add(rclpy.create_node('test_listener', context=context))
+    heard = []
+    for spec in interfaces.MEASUREMENT_TOPICS:
+        listener.create_subscription(Float64, spec.name,
+                                     lambda msg, spec=spec: heard.append((spec, msg.data)),
+                                     qos_profile(spec.qos))
+    replay = replay_node(context, bag=str(bag), rate=4.0)
+    for spec in interfaces.MEASUREMENT_TOPICS:  # do not start before the listener hears
+        publisher = replay._publishers_by_topic[spec.name]
+        while publisher.get_subscription_count() == 0:
+            executor.spin_once(timeout_sec=0.05)
+    add(replay)
+    executor.spin_until_future_complete(replay.finished, timeout_sec=30.0)
+    assert replay.finished.done()
+    expected = [(spec, msg.data) for spec, t, msg in messages
+                if spec in interfaces.MEASUREMENT_TOPICS and t < 20 * 10_000_000]
+    give_up = time.monotonic() + 10.0  # the last sample may still be on its way
+    while len(heard) < len(expected) and time.monotonic() < give_up:
+        executor.spin_once(timeout_sec=0.05)
+    assert heard == expected
+
+
+def test_lockstep_goes_on_after_the_timeout_without_a_controller(ros, taped_run, tmp_path):
+    _, messages = taped_run
+    context, executor, add = ros
+    replay = add(replay_node(context, bag=str(short_bag(tmp_path, messages, 10)),
+                             publish_clock=True, lockstep_timeout_s=0.01))
+    executor.spin_until_future_complete(replay.finished, timeout_sec=30.0)
+    assert replay.finished.done()
+    assert replay.lockstep_timeouts == 10
+    assert replay.published_steps == 10
+
+
+def test_a_missing_bag_is_refused_in_one_line(ros, tmp_path):
+    context, _, _ = ros
+    with pytest.raises(BagError, match='no such bag'):
+        replay_node(context, bag=str(tmp_path / 'nope'))
+    done = subprocess.run([sys.executable, '-m', 'antisway_ros.nodes.replay',
+                           str(tmp_path / 'nope')], cwd=REPO_ROOT, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.strip().count('\n') == 0 and 'no such bag' in done.stderr
+    help_run = subprocess.run([sys.executable, '-m', 'antisway_ros.nodes.replay', '--help'],
+                              cwd=REPO_ROOT, capture_output=True, text=True, timeout=60)
+    assert help_run.returncode == 0
+    assert 'usage: ros2 run antisway_ros replay BAG' in help_run.stdout

@@ -1,0 +1,270 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Replay a recorded run's measurements and targets to a controller.
+
+``ros2 run antisway_ros replay BAG [--ros-args -p rate:=2.0]``
+
+* Wall time (default): every message at its recorded time, the intervals divided by
+  ``rate``.
+* Sim time (``publish_clock:=true``): ``/clock`` carries the recorded times and the
+  samples go out as fast as possible; the controller must run with ``use_sim_time``.
+  With ``lockstep`` (the default) the next sample waits until the controller has
+  answered a complete sample with its command, as with the simulated gantry; after
+  ``lockstep_timeout_s`` of wall time without an answer the replay goes on.
+
+The recorded bytes are published as they are.  With ``record_commands:=DIR`` the
+commands received back are written into a bag there, stamped with the playback time
+(the recording's clock), for ``antisway_ros.bag.replay_offline.compare_commands``.
+The node finishes after the last sample; ``main`` then exits.
+"""
+
+from dataclasses import dataclass
+import sys
+from typing import List, Optional, Tuple
+
+from builtin_interfaces.msg import Time
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from .ros_common import declare_parameter_table, EXIT_CONFIG_ERROR, message_class
+from .ros_common import qos_profile, usage_text, wants_help
+from ..bag.reader import read_bag, resolve_topic, sample_sets
+from ..bag.writer import BagWriter
+from ..core.errors import AntiswayError
+from ..core.params import ParamSpec
+from ..interfaces import CLOCK, MEASUREMENT_TOPICS, TARGET_POSITION, VELOCITY_COMMAND
+
+__all__ = ['ReplayNode', 'REPLAY_PARAMETERS', 'REPLAYED_TOPICS', 'main']
+
+#: What a replay publishes from the bag.
+REPLAYED_TOPICS = MEASUREMENT_TOPICS + (TARGET_POSITION,)
+
+REPLAY_PARAMETERS = (
+    ParamSpec('bag', '', 'Bag folder to replay (the BAG argument)', runtime=False),
+    ParamSpec('rate', 1.0, 'Wall-time playback speed, a multiple of the recorded speed', '',
+              0.0, 1000.0, low_open=True, runtime=False),
+    ParamSpec('publish_clock', False, 'Publish /clock with the recorded times and replay as '
+              'fast as the controller follows (sim time)', runtime=False),
+    ParamSpec('lockstep', True, 'With publish_clock: wait for the command answering each '
+              'complete sample before the next', runtime=False),
+    ParamSpec('lockstep_timeout_s', 1.0, 'Lockstep: wall time to wait for the command before '
+              'going on', 's', 0.0, 60.0, low_open=True, runtime=False),
+    ParamSpec('record_commands', '', 'Bag folder to record the received commands into '
+              '(empty: none)', runtime=False),
+)
+
+
+@dataclass(frozen=True)
+class _Step:
+    """Messages published together at one recorded time (ns); a sample awaits a command."""
+
+    time_ns: int
+    messages: Tuple[Tuple[str, bytes], ...]
+    awaits_command: bool
+
+
+def _playlist(bag) -> List[_Step]:
+    targets = [_Step(t, ((TARGET_POSITION.name, data),), False)
+               for t, data in bag[TARGET_POSITION]]
+    samples = [_Step(s.time_ns, tuple((spec.name, s.messages[spec.name][1])
+                                      for spec in MEASUREMENT_TOPICS
+                                      if spec.name in s.messages), s.complete)
+               for s in sample_sets(bag, MEASUREMENT_TOPICS)]
+    # A target goes out before a sample of the same time: the law takes it up there.
+    return sorted(targets + samples, key=lambda step: (step.time_ns, step.awaits_command))
+
+
+class ReplayNode(Node):
+    """Publish a bag's measurements and targets with their timing (see the module notes)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('antisway_replay', **kwargs)
+        values = declare_parameter_table(self, REPLAY_PARAMETERS)
+        if not values['bag']:
+            raise AntiswayError('replay: no bag given (ros2 run antisway_ros replay BAG)')
+        bag = read_bag(values['bag'], REPLAYED_TOPICS, raw=True)
+        self._steps = _playlist(bag)
+        if not self._steps:
+            raise AntiswayError(f'{bag.path}: no measurements to replay')
+        self._rate = values['rate']
+        self._sim_time = values['publish_clock']
+        self._lockstep = self._sim_time and values['lockstep']
+        self._next = 0
+        self._awaiting = False  # lockstep: a sample is out, its command not yet in
+        self._lockstep_timeouts = 0
+        self._playback_ns = self._steps[0].time_ns
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._wall_start_ns: Optional[int] = None
+        self.finished = Future()
+
+        self._publishers_by_topic = {
+            spec.name: self.create_publisher(message_class(spec), spec.name,
+                                             qos_profile(spec.qos))
+            for spec in REPLAYED_TOPICS}
+        self._clock_pub = (self.create_publisher(ClockMsg, CLOCK.name, qos_profile(CLOCK.qos))
+                           if self._sim_time else None)
+        self._commands = None
+        if values['record_commands']:
+            self._commands = BagWriter(values['record_commands'], custom_data={
+                'antisway_ros.replay_of': str(bag.path)})
+            self._command_topic = self._commands.add_topic(
+                resolve_topic(VELOCITY_COMMAND.name, self.get_namespace()),
+                VELOCITY_COMMAND.type, VELOCITY_COMMAND.qos)
+        self._command_sub = self.create_subscription(
+            message_class(VELOCITY_COMMAND), VELOCITY_COMMAND.name, self._on_command,
+            qos_profile(VELOCITY_COMMAND.qos), raw=True)
+        self._timer = self.create_timer(0.0, self._on_timer, clock=self._wall)
+        self._watchdog = self.create_timer(values['lockstep_timeout_s'], self._on_watchdog,
+                                           clock=self._wall, autostart=False)
+        mode = ('sim time, lockstep' if self._lockstep else 'sim time' if self._sim_time
+                else f'wall time x{self._rate:g}')
+        self.get_logger().info(f'replaying {len(self._steps)} steps of {bag.path} ({mode})')
+
+    @property
+    def published_steps(self) -> int:
+        """Return the number of steps published so far."""
+        return self._next
+
+    @property
+    def lockstep_timeouts(self) -> int:
+        """Return how often lockstep went on without a command."""
+        return self._lockstep_timeouts
+
+    def _due_wall_ns(self, step: _Step) -> int:
+        return self._wall_start_ns + round((step.time_ns - self._steps[0].time_ns) / self._rate)
+
+    def _on_timer(self) -> None:
+        if self._sim_time:
+            self._publish_next()
+            return
+        now = self._wall.now().nanoseconds
+        if self._wall_start_ns is None:
+            self._wall_start_ns = now
+        while self._next < len(self._steps) and self._due_wall_ns(self._steps[self._next]) <= now:
+            self._publish_next()
+        if self._next < len(self._steps):
+            # Sleep until the next step is due instead of polling.
+            self._timer.timer_period_ns = max(0, self._due_wall_ns(self._steps[self._next]) - now)
+            self._timer.reset()
+
+    def _publish_next(self) -> None:
+        step = self._steps[self._next]
+        self._next += 1
+        self._playback_ns = step.time_ns
+        if self._clock_pub is not None:
+            self._clock_pub.publish(ClockMsg(clock=Time(sec=step.time_ns // 10**9,
+                                                        nanosec=step.time_ns % 10**9)))
+        for topic, data in step.messages:
+            self._publishers_by_topic[topic].publish(data)
+        if self._lockstep and step.awaits_command:
+            self._awaiting = True
+            self._timer.cancel()
+            self._watchdog.reset()
+        elif self._next == len(self._steps):
+            self._finish()
+
+    def _go_on(self) -> None:
+        self._awaiting = False
+        self._watchdog.cancel()
+        if self._next == len(self._steps):
+            self._finish()
+        else:
+            self._timer.reset()
+
+    def _on_command(self, data: bytes) -> None:
+        if self._commands is not None and not self._commands.closed:
+            self._commands.write(self._command_topic, data, self._playback_time_ns())
+        if self._awaiting:
+            self._go_on()
+
+    def _playback_time_ns(self) -> int:
+        if self._sim_time or self._wall_start_ns is None:
+            return self._playback_ns
+        elapsed = self._wall.now().nanoseconds - self._wall_start_ns
+        return self._steps[0].time_ns + round(elapsed * self._rate)
+
+    def _on_watchdog(self) -> None:
+        if self._awaiting:
+            self._lockstep_timeouts += 1
+            self.get_logger().warning(
+                f'no command within the lockstep timeout after t = '
+                f'{self._playback_ns * 1e-9:.3f} s; going on', throttle_duration_sec=5.0)
+            self._go_on()
+
+    def _finish(self) -> None:
+        self._timer.cancel()
+        self._watchdog.cancel()
+        self.get_logger().info(f'replay finished: {self._next} steps'
+                               + (f', {self._lockstep_timeouts} lockstep timeouts'
+                                  if self._lockstep else ''))
+        if not self.finished.done():
+            self.finished.set_result(self._next)
+
+    def close(self) -> None:
+        """Close the command bag, if any (the commands of the last step may still come)."""
+        if self._commands is not None:
+            self._commands.close()
+
+    def destroy_node(self) -> None:
+        """Close the command bag, then destroy the node."""
+        self.close()
+        super().destroy_node()
+
+
+USAGE = usage_text(
+    'replay BAG',
+    'Republish the measurements and targets of a recorded run with their timing, scaled\n'
+    'by rate, or on sim time (publish_clock) in lockstep with the controller; optionally\n'
+    'record the commands received back.  Exits after the last sample.',
+    REPLAY_PARAMETERS, (VELOCITY_COMMAND,), REPLAYED_TOPICS + (CLOCK,))
+
+
+def main(args=None) -> int:
+    """Replay the bag given as first argument until its end or Ctrl-C; return the status."""
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print(USAGE)
+        return 0
+    user_args = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    rclpy.init(args=argv)
+    node = None
+    try:
+        overrides = [Parameter('bag', value=user_args[0])] if user_args else []
+        node = ReplayNode(parameter_overrides=overrides)
+        rclpy.spin_until_future_complete(node, node.finished)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except rclpy_implementation.RCLError as err:
+        # A signal shut the context down while the executor built its wait set.
+        if 'rcl_shutdown() was called' not in str(err):
+            raise
+    except AntiswayError as err:
+        print(f'error: {err}', file=sys.stderr)
+        return EXIT_CONFIG_ERROR
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
