@@ -45,7 +45,12 @@ def full_name(spec):
 
 
 def published_run():
-    """(topic spec, log time ns, rclpy message) of a short run, in time order."""
+    """
+    (topic spec, log time ns, rclpy message, its CDR bytes) of a short run, in time order.
+
+    Serialised once: the alignment padding rclpy leaves in the bytes is not initialised,
+    so a second serialisation of the same message may differ in those bytes.
+    """
     run = [(TARGET_POSITION, 0, Float64(data=12.5)), (CONTROLLER_MODE, 0, String(data='start'))]
     for k in range(5):
         t = k * SAMPLE_NS
@@ -56,7 +61,7 @@ def published_run():
                 (TRUE_STATE, t, JointState(
                     header=_stamp(t), name=['trolley', 'hoist', 'sway'],
                     position=[1.0 + 0.002 * k, 5.0, 0.01 * k], velocity=[0.2 * k, 0.0, 0.1]))]
-    return run
+    return [(spec, t, msg, serialize_message(msg)) for spec, t, msg in run]
 
 
 def _stamp(t_ns):
@@ -69,8 +74,8 @@ def write_bag(path, run, topics=RECORDED_TOPICS, flush_after=None):
     with BagWriter(path, custom_data={'antisway_ros.scenario': 'unit'}) as bag:
         handles = {spec.name: bag.add_topic(full_name(spec), spec.type, spec.qos)
                    for spec in topics}
-        for i, (spec, t, msg) in enumerate(run):
-            bag.write(handles[spec.name], serialize_message(msg), t)
+        for i, (spec, t, _, cdr) in enumerate(run):
+            bag.write(handles[spec.name], cdr, t)
             if flush_after is not None and i + 1 == flush_after:
                 bag.flush()
                 shutil.copytree(path, path.with_name(path.name + '_at_kill'))
@@ -99,7 +104,7 @@ def test_mcap_reader_sees_the_published_bytes_schemas_and_channels(run_bag):
         assert summary.schemas[channel.schema_id].name == spec.type
     assert {s.encoding for s in schemas.values()} == {'ros2msg'}
     assert schemas['std_msgs/msg/Float64'].data.decode().strip() == 'float64 data'
-    expected = [(full_name(spec), t, serialize_message(msg)) for spec, t, msg in run]
+    expected = [(full_name(spec), t, cdr) for spec, t, _, cdr in run]
     assert sorted(got) == sorted(expected)
     counts = summary.statistics.channel_message_counts
     assert counts[channels[full_name(SWAY_ANGLE)].id] == 5
@@ -112,7 +117,7 @@ def test_mcap_bytes_decode_with_rclpy_to_the_published_values(run_bag):
     with open(path / 'run.mcap', 'rb') as stream:
         records = make_reader(stream).iter_messages(topics=['/gantry/true_state'])
         decoded = [deserialize_message(m.data, JointState) for _, _, m in records]
-    sent = [msg for spec, _, msg in run if spec is TRUE_STATE]
+    sent = [msg for spec, _, msg, _ in run if spec is TRUE_STATE]
     assert decoded == sent
 
 
@@ -120,7 +125,7 @@ def test_read_bag_returns_the_published_messages(run_bag):
     run, path = run_bag
     bag = read_bag(path)
     for spec in RECORDED_TOPICS:
-        sent = [(t, msg) for s, t, msg in run if s is spec]
+        sent = [(t, msg) for s, t, msg, _ in run if s is spec]
         got = bag[spec]
         assert [t for t, _ in got] == [t for t, _ in sent]
         for (_, mine), (_, theirs) in zip(got, sent):
@@ -134,7 +139,7 @@ def test_read_bag_returns_the_published_messages(run_bag):
                 assert mine.data == theirs.data
     assert bag.custom_data['antisway_ros.scenario'] == 'unit'
     raw = read_bag(path, [TARGET_POSITION], raw=True)
-    assert raw[TARGET_POSITION] == [(0, serialize_message(Float64(data=12.5)))]
+    assert raw[TARGET_POSITION] == [(t, cdr) for s, t, _, cdr in run if s is TARGET_POSITION]
 
 
 def test_metadata_yaml_lists_topics_counts_and_qos_as_jazzy_writes_them(run_bag):
@@ -263,8 +268,9 @@ def test_sample_sets_keep_a_lost_sample_out_of_the_next_set(tmp_path):
     for k in range(4):
         for spec in MEASUREMENT_TOPICS:
             if (k, spec) != (1, SWAY_ANGLE):  # sample 1 lost its (first) sway reading
-                run.append((spec, k * SAMPLE_NS + 1000 * MEASUREMENT_TOPICS.index(spec),
-                            Float64(data=float(k))))
+                msg = Float64(data=float(k))
+                run.append((spec, k * SAMPLE_NS + 1000 * MEASUREMENT_TOPICS.index(spec), msg,
+                            serialize_message(msg)))
     bag = read_bag(write_bag(tmp_path / 'lossy', run, MEASUREMENT_TOPICS), MEASUREMENT_TOPICS)
     sets = sample_sets(bag)
     assert [s.time_ns for s in sets] == [0, SAMPLE_NS + 1000, 2 * SAMPLE_NS, 3 * SAMPLE_NS]
@@ -286,8 +292,7 @@ def test_repair_recovers_every_message_flushed_before_a_kill(tmp_path):
     with open(repaired / f'{repaired.name}.mcap', 'rb') as stream:
         got = sorted((ch.topic, m.log_time, m.data)
                      for _, ch, m in make_reader(stream).iter_messages())
-    expected = sorted((full_name(spec), t, serialize_message(msg))
-                      for spec, t, msg in run[:flushed])
+    expected = sorted((full_name(spec), t, cdr) for spec, t, _, cdr in run[:flushed])
     assert got == expected
     assert math.isclose(read_bag(repaired)[TARGET_POSITION][0][1].data, 12.5)
     with pytest.raises(BagError, match='exists already'):

@@ -16,15 +16,16 @@ Run recordings: rosbag2 bags with MCAP storage, written and read without ROS.
 
 ``BagWriter`` writes raw CDR messages, ``read_bag`` reads them back by the topic names
 of ``antisway_ros.interfaces``, ``repair_bag`` rebuilds a bag whose recorder was killed,
-``run_series`` turns a recorded run into the core's RunSeries and ``replay_offline``
-runs its measurements through a fresh control law.
+``run_series`` turns a recorded run into the core's RunSeries, ``replay_offline`` runs
+its measurements through a fresh control law and ``compare_commands`` checks the
+commands a controller sent back during a replay.
 """
 
 from .reader import BagTopic, read_bag, RecordedBag, resolve_topic, run_series, RUN_TOPICS
 from .reader import sample_sets, SampleSet
-from .replay_offline import replay_offline, REPLAY_TOPICS, ReplayReport
+from .replay_offline import compare_commands, replay_offline, REPLAY_TOPICS, ReplayReport
 from .writer import BagWriter, repair_bag, rosbag_qos
 
 __all__ = ['BagTopic', 'BagWriter', 'RecordedBag', 'ReplayReport', 'REPLAY_TOPICS',
-           'RUN_TOPICS', 'SampleSet', 'read_bag', 'repair_bag', 'replay_offline',
-           'resolve_topic', 'rosbag_qos', 'run_series', 'sample_sets']
+           'RUN_TOPICS', 'SampleSet', 'compare_commands', 'read_bag', 'repair_bag',
+           'replay_offline', 'resolve_topic', 'rosbag_qos', 'run_series', 'sample_sets']
