@@ -18,7 +18,8 @@ The recorded run is made here from the core simulator's closed loop (the law aga
 the plant), taped sample by sample into a bag as the recorder on sim time would write
 it: every message stamped with the sample's time.  The simulator's own RunSeries is the
 independent expectation for ``run_series``; the law's own commands, as taped, are the
-expectation for the offline replay.
+expectation for the offline replay.  Last, a real ROS run (gantry, controller and
+recorder nodes on sim time) is read back and checked against the core simulation.
 """
 
 import math
@@ -37,8 +38,10 @@ from antisway_ros.core.law import AntiSwayController
 from antisway_ros.core.plant import PlantConfig
 from antisway_ros.core.simulator import run_closed_loop
 from antisway_ros.nodes.controller import ControllerNode
+from antisway_ros.nodes.recorder import RecorderNode
 from antisway_ros.nodes.replay import ReplayNode
 from antisway_ros.nodes.ros_common import qos_profile
+from antisway_ros.nodes.sim_gantry import SimGantryNode
 import numpy as np
 import pytest
 import rclpy
@@ -278,3 +281,37 @@ def test_a_missing_bag_is_refused_in_one_line(ros, tmp_path):
                               cwd=REPO_ROOT, capture_output=True, text=True, timeout=60)
     assert help_run.returncode == 0
     assert 'usage: ros2 run antisway_ros replay BAG' in help_run.stdout
+
+
+def test_a_recorded_ros_run_reads_back_as_the_core_simulation_and_replays_identically(
+        ros, tmp_path):
+    """Gantry, controller and recorder nodes on sim time against the core closed loop."""
+    context, executor, add = ros
+    sim_time = Parameter('use_sim_time', value=True)
+    recorder = add(RecorderNode(context=context, parameter_overrides=[
+        Parameter('output_dir', value=str(tmp_path)), Parameter('bag_name', value='run'),
+        sim_time]))
+    add(ControllerNode(context=context, parameter_overrides=[sim_time]))
+    add(SimGantryNode(context=context, parameter_overrides=[
+        Parameter('use_sim_clock', value=True)]))
+    user = add(rclpy.create_node('test_user', context=context))
+    target = user.create_publisher(Float64, interfaces.TARGET_POSITION.name,
+                                   qos_profile(interfaces.TARGET_POSITION.qos))
+    target.publish(Float64(data=5.0))  # latched: taken up at the first sample
+    give_up = time.monotonic() + 120.0
+    while recorder.get_clock().now().nanoseconds < ns(DURATION_S):
+        assert time.monotonic() < give_up, 'the simulated run did not advance'
+        executor.spin_once(timeout_sec=0.1)
+    recorder.close()
+
+    series = run_series(read_bag(tmp_path / 'run'), v_max_mps=CONFIG.v_max_mps)
+    expected = run_closed_loop(PlantConfig(), AntiSwayController(CONFIG), [(0.0, 5.0)],
+                               series.t[-1], seed=0, v_max_mps=CONFIG.v_max_mps).series
+    assert len(series.t) == len(expected.t)
+    for name in ('t', 'trolley_position_m', 'sway_angle_rad', 'cable_length_m',
+                 'command_mps', 'target_position_m'):
+        np.testing.assert_allclose(getattr(series, name), getattr(expected, name),
+                                   rtol=0, atol=1e-9, err_msg=name)
+    assert list(series.mode) == list(expected.mode)
+    report = replay_offline(tmp_path / 'run', CONFIG)
+    assert report.identical, report.summary()
