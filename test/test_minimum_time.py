@@ -20,11 +20,10 @@ unit-speed circles about (u, 0)); none is taken from the code under test.
 
 import math
 
-import numpy as np
-import pytest
-
 from antisway_ros.core.errors import ParameterError
 from antisway_ros.core.minimum_time import minimum_time, minimum_time_bounds, minimum_times
+import numpy as np
+import pytest
 
 TOL = 1e-4
 

@@ -22,11 +22,6 @@ solve_ivp, never numbers taken from the code under test.
 import cmath
 import math
 
-import numpy as np
-import pytest
-from scipy.integrate import solve_ivp
-from scipy.special import ellipk
-
 from antisway_ros.core.drive import DriveModel, hold, hold_deficit, hold_response
 from antisway_ros.core.errors import ParameterError
 from antisway_ros.core.model import (
@@ -34,6 +29,10 @@ from antisway_ros.core.model import (
     phase_from_physical, physical_from_phase)
 from antisway_ros.core.plant import (
     CableProfile, GantryPlant, Gust, HoistMove, PlantConfig, SensorModel)
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.special import ellipk
 
 G = G_STANDARD
 IDEAL = DriveModel(lag_s=0.0, accel_limit_mps2=math.inf)

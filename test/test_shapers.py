@@ -25,13 +25,12 @@ length D leaves ``2 (Vmax / w) |sin(w D / (2 Vmax))|``; a shaper whose impulses
 
 import math
 
-import pytest
-
 from antisway_ros.core.config import ControllerConfig
 from antisway_ros.core.errors import ParameterError
 from antisway_ros.core.law import Mode
 from antisway_ros.core.plant import Measurements
 from antisway_ros.core.shapers import VelocityStep, ZVDShaper, ZVShaper
+import pytest
 
 G = 9.80665
 V_MAX = 1.0
@@ -92,8 +91,8 @@ def test_plain_step_leaves_the_closed_form_sway():
     (ZVShaper, 1, (0.5, 1.0, 0.5)),
     (ZVDShaper, 2, (0.25, 0.75, 1.0, 0.75, 0.25)),
 ])
-def test_shaped_move_is_sway_free_and_lasts_d_over_v_plus_the_delay(shaper_class,
-                                                                   half_periods, levels):
+def test_shaped_move_is_sway_free_and_lasts_d_over_v_plus_the_delay(
+        shaper_class, half_periods, levels):
     distance = 7.0   # longer than the shaper: a cruise at Vmax in between
     x, residual, outputs = run(shaper_class(CONFIG), 10.0 + distance, 10.0, L_ALIGNED)
     assert x == pytest.approx(10.0 + distance, abs=1e-12)

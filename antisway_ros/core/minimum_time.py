@@ -178,7 +178,7 @@ class _Horizon:
         return self._solve(columns, miss, ARRIVAL_BOX, gain)
 
     def relaxed(self, horizon: float) -> bool:
-        """Tell whether the relaxed problem is feasible (False: no control arrives at ``horizon``)."""
+        """Tell whether the relaxed problem is feasible (if not, T* > ``horizon``)."""
         columns, miss, slack, gain = self._problem(horizon)
         return self._solve(columns, miss, ARRIVAL_BOX + slack, gain)
 
