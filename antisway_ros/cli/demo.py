@@ -1,0 +1,304 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+One-process demo: controller and simulated gantry in one executor, on sim time.
+
+``ros2 run antisway_ros demo [--scenario FILE] [--record] [--json]``
+
+The simulated gantry runs in lockstep with the controller, so the run is the core
+simulator's run (same plant, seed and sample timing) carried over ROS topics.  An
+operator node sends the scenario's targets at their sample and records the true state
+and the controller state of every sample; the run ends once the controller reports
+settled after the last target (plus ``--hold`` seconds, to see the residual sway) or
+at the scenario's duration.  The summary uses :func:`antisway_ros.core.metrics.
+compute_metrics` on the recorded series.
+"""
+
+import argparse
+from dataclasses import dataclass
+import importlib.util
+import json
+import math
+from pathlib import Path
+import sys
+import time
+from typing import List, Optional
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, Float64MultiArray
+
+from .. import interfaces
+from ..core.errors import AntiswayError
+from ..core.law import Mode, STATE_FIELDS
+from ..core.metrics import compute_metrics, Metrics, RunSeries
+from ..core.scenario import Scenario
+from ..nodes.controller import ControllerNode
+from ..nodes.ros_common import qos_profile
+from ..nodes.sim_gantry import SimGantryNode
+
+__all__ = ['RunObserver', 'InProcessRun', 'run_in_process', 'default_scenario_path', 'main']
+
+SCENARIO_NAME = 'nominal_20m.yaml'
+#: Lockstep timeout, s of wall time: in one process the controller always answers, so
+#: this only guards against a stalled executor.
+LOCKSTEP_TIMEOUT_S = 30.0
+_MODES = list(Mode)
+
+
+def default_scenario_path() -> Path:
+    """Return config/scenarios/nominal_20m.yaml of the installed package, else of the tree."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        shared = Path(get_package_share_directory('antisway_ros'))
+        candidate = shared / 'config' / 'scenarios' / SCENARIO_NAME
+        if candidate.exists():
+            return candidate
+    except (ImportError, LookupError, OSError, ValueError):
+        pass
+    return Path(__file__).resolve().parents[2] / 'config' / 'scenarios' / SCENARIO_NAME
+
+
+class RunObserver(Node):
+    """
+    The operator and the observer of an in-process run (node ``antisway_demo``).
+
+    Sends each target of the scenario so that the controller has it before stepping
+    the first sample at or after its time (the core simulator's rule), and keeps the
+    true state and the controller state of every sample.
+    """
+
+    def __init__(self, scenario: Scenario, **kwargs):
+        super().__init__('antisway_demo', **kwargs)
+        self.period_s = 1.0 / scenario.plant.sensors.rate_hz
+        self._pending = sorted(scenario.targets)
+        self.states: List[JointState] = []
+        self.outputs: List[tuple] = []
+        self.targets_by_sample: List[tuple] = []    # (first sample, position m)
+        self._target_pub = self.create_publisher(
+            Float64, interfaces.TARGET_POSITION.name, qos_profile(interfaces.TARGET_POSITION.qos))
+        self.create_subscription(JointState, interfaces.TRUE_STATE.name, self._on_true_state,
+                                 qos_profile(interfaces.TRUE_STATE.qos))
+        self.create_subscription(Float64MultiArray, interfaces.CONTROLLER_STATE.name,
+                                 lambda msg: self.outputs.append(tuple(msg.data)),
+                                 qos_profile(interfaces.CONTROLLER_STATE.qos))
+        self._send_targets_due(0)
+
+    @property
+    def targets_pending(self) -> bool:
+        """Return True while some target of the scenario has not been sent."""
+        return bool(self._pending)
+
+    def _send_targets_due(self, sample: int) -> None:
+        t = sample * self.period_s
+        while self._pending and self._pending[0][0] <= t + 1e-12:
+            position = self._pending.pop(0)[1]
+            self.targets_by_sample.append((sample, position))
+            self._target_pub.publish(Float64(data=float(position)))
+
+    def _on_true_state(self, msg: JointState) -> None:
+        self.states.append(msg)
+        # Sample k is out and the controller is stepping it: a target due at sample
+        # k + 1 sent now is taken before that sample is stepped.
+        self._send_targets_due(len(self.states))
+
+    def mode_at(self, sample: int) -> str:
+        """Return the controller's mode after stepping ``sample``."""
+        return _MODES[int(self.outputs[sample][STATE_FIELDS.index('mode_code')])].value
+
+    def series(self, samples: int, g_mps2: float, v_max_mps: float) -> RunSeries:
+        """Return the first ``samples`` samples as a RunSeries (true state + law output)."""
+        states, outputs = self.states[:samples], np.array(self.outputs[:samples], dtype=float)
+        field = {name: outputs[:, i] for i, name in enumerate(STATE_FIELDS)}
+        target = np.full(samples, math.nan)
+        for first, position in self.targets_by_sample:
+            target[first:] = position
+        return RunSeries(
+            t=np.array([s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 for s in states]),
+            trolley_position_m=np.array([s.position[0] for s in states]),
+            trolley_velocity_mps=np.array([s.velocity[0] for s in states]),
+            sway_angle_rad=np.array([s.position[2] for s in states]),
+            sway_rate_radps=np.array([s.velocity[2] for s in states]),
+            cable_length_m=np.array([s.position[1] for s in states]),
+            cable_rate_mps=np.array([s.velocity[1] for s in states]),
+            command_mps=field['velocity_command_mps'],
+            mode=np.array([self.mode_at(k) for k in range(samples)]),
+            target_position_m=target, g_mps2=g_mps2, v_max_mps=v_max_mps,
+            psi=field['psi'], phi=field['phi'], switch_line_phi=field['switch_line_phi'],
+            braking_point_m=field['braking_point_m'])
+
+
+@dataclass
+class InProcessRun:
+    """Result of :func:`run_in_process`."""
+
+    scenario: Scenario
+    series: RunSeries
+    metrics: Metrics
+    settled: bool
+    bag_path: Optional[Path] = None
+
+
+def recorder_available() -> bool:
+    """Return True if the recorder node module is installed."""
+    return importlib.util.find_spec('antisway_ros.nodes.recorder') is not None
+
+
+def run_in_process(scenario_path, *, context: Context, until_settled: bool = True,
+                   hold_s: float = 2.0, record: bool = False,
+                   lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S,
+                   wall_limit_s: Optional[float] = None) -> InProcessRun:
+    """
+    Run a scenario with the controller and sim_gantry nodes in one executor.
+
+    ``context`` must be initialised.  With ``until_settled`` the run ends ``hold_s``
+    after the controller settles on the last target, else it runs for the scenario's
+    duration, the exact sample count of
+    :func:`antisway_ros.core.simulator.run_scenario`.  ``record`` adds the recorder node
+    (``antisway_ros.nodes.recorder``) writing a bag under ``bags/``.  ``wall_limit_s``
+    is a safety net for tests: TimeoutError if the run takes longer in wall time.
+    """
+    scenario = Scenario.load(str(scenario_path))
+    period = 1.0 / scenario.plant.sensors.rate_hz
+    samples = int(math.floor(scenario.duration_s / period + 1e-9)) + 1
+    executor = SingleThreadedExecutor(context=context)
+    sim_time = Parameter('use_sim_time', value=True)
+    deadline = math.inf if wall_limit_s is None else time.monotonic() + wall_limit_s
+    nodes = []
+    try:
+        controller = ControllerNode(context=context, parameter_overrides=[sim_time] + [
+            Parameter(k, value=v) for k, v in scenario.controller.as_dict().items()])
+        observer = RunObserver(scenario, context=context)
+        nodes += [controller, observer]
+        recorder = None
+        if record:
+            if not recorder_available():
+                raise AntiswayError('--record needs antisway_ros.nodes.recorder, which is '
+                                    'not installed')
+            from ..nodes.recorder import RecorderNode
+            recorder = RecorderNode(context=context, parameter_overrides=[
+                sim_time, Parameter('scenario', value=scenario.name)])
+            nodes.append(recorder)
+        for node in nodes:
+            executor.add_node(node)
+        # A target due at t = 0 must be in before the first sample is stepped.
+        first = observer.targets_by_sample[-1][1] if observer.targets_by_sample else None
+        while first is not None and controller.target_position_m != first:
+            if time.monotonic() > deadline:
+                raise TimeoutError('the controller did not take the first target')
+            executor.spin_once(timeout_sec=0.1)
+        sim = SimGantryNode(context=context, parameter_overrides=[
+            Parameter('scenario', value=str(scenario_path)),
+            Parameter('use_sim_clock', value=True), Parameter('lockstep', value=True),
+            Parameter('lockstep_timeout_s', value=float(lockstep_timeout_s))])
+        nodes.append(sim)
+        executor.add_node(sim)
+
+        settled_at = None
+        hold = int(round(hold_s / period))
+        while True:
+            done = min(len(observer.states), len(observer.outputs))
+            if done >= samples:
+                break
+            if until_settled and done and not observer.targets_pending:
+                if settled_at is None and observer.mode_at(done - 1) == Mode.SETTLED.value:
+                    settled_at = done
+                if settled_at is not None and done >= settled_at + hold:
+                    break
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'in-process run of {scenario.name} still at sample '
+                                   f'{done} of {samples} after {wall_limit_s:g} s wall time')
+            executor.spin_once(timeout_sec=1.0)
+        series = observer.series(min(done, samples), scenario.plant.g_mps2,
+                                 scenario.controller.v_max_mps)
+        bag_path = recorder.bag_path if recorder is not None else None
+    finally:
+        executor.shutdown()
+        for node in reversed(nodes):
+            node.destroy_node()
+    metrics = compute_metrics(series, scenario.position_tolerance_m, scenario.sway_tolerance_m)
+    return InProcessRun(scenario, series, metrics, settled_at is not None, bag_path)
+
+
+def summary_text(run: InProcessRun) -> str:
+    """Return the human-readable summary of a run."""
+    m = run.metrics
+    lines = [
+        f'scenario {run.scenario.name}: {m.distance_m:g} m move, '
+        f'{len(run.series.t)} samples ({run.series.t[-1]:.2f} s sim time)',
+        f'  transfer time    {m.transfer_time_s:8.3f} s   (bound D/Vmax + 2.0215 tau0 = '
+        f'{m.bound_s:.3f} s, ZV shaper {m.zv_time_s:.3f} s)',
+        f'  start phase      {m.start_phase_s:8.3f} s',
+        f'  cruise phase     {m.cruise_phase_s:8.3f} s',
+        f'  braking phase    {m.braking_phase_s:8.3f} s',
+        f'  max sway         {m.max_sway_m:8.4f} m',
+        f'  residual sway    {m.residual_sway_m:8.4f} m',
+        f'  position error   {m.position_error_m:8.4f} m',
+        f'  switches         {m.switch_count:8d}',
+        f'  settled          {"yes" if m.settled else "no"}',
+    ]
+    if run.bag_path is not None:
+        lines.append(f'  bag              {run.bag_path}')
+    return '\n'.join(lines)
+
+
+def _json_value(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def main(args=None) -> int:
+    """Run the demo; print the summary (``--json``: the metrics as JSON)."""
+    parser = argparse.ArgumentParser(
+        prog='demo', description='Controller and simulated gantry in one process, on sim '
+        'time, for one scenario; prints transfer time, phases, sway and position error.')
+    parser.add_argument('--scenario', type=Path, default=None,
+                        help=f'scenario YAML file (default: config/scenarios/{SCENARIO_NAME})')
+    parser.add_argument('--record', action='store_true',
+                        help='also record every topic into a bag under bags/')
+    parser.add_argument('--json', action='store_true', help='print the metrics as JSON')
+    parser.add_argument('--hold', type=float, default=2.0, metavar='S',
+                        help='sim seconds to go on after settling (residual sway), default 2')
+    parser.add_argument('--full', action='store_true',
+                        help="run the scenario's whole duration instead of stopping once "
+                        'settled')
+    options, ros_args = parser.parse_known_args(sys.argv[1:] if args is None else args)
+    scenario_path = options.scenario or default_scenario_path()
+    context = Context()
+    rclpy.init(args=['demo'] + ros_args, context=context)
+    try:
+        run = run_in_process(scenario_path, context=context, until_settled=not options.full,
+                             hold_s=options.hold, record=options.record)
+    except AntiswayError as err:
+        print(f'error: {err}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        print('interrupted', file=sys.stderr)
+        return 130
+    finally:
+        context.try_shutdown()
+    if options.json:
+        report = {k: _json_value(v) for k, v in run.metrics.as_dict().items()}
+        report.update(scenario=run.scenario.name, samples=len(run.series.t),
+                      bag=str(run.bag_path) if run.bag_path else None)
+        print(json.dumps(report, indent=2))
+    else:
+        print(summary_text(run))
+    return 0
