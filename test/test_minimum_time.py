@@ -22,6 +22,7 @@ import math
 
 from antisway_ros.core.errors import ParameterError
 from antisway_ros.core.minimum_time import minimum_time, minimum_time_bounds, minimum_times
+from antisway_ros.core.switch_lines import SwitchLine
 import numpy as np
 import pytest
 
@@ -124,6 +125,38 @@ def test_minimum_time_to_an_intermediate_level():
     # The same construction at level 1 must give THEORY's start time.
     assert two_arc_time_from_rest(1.0) == pytest.approx(START_FROM_REST, rel=1e-12)
     assert_brackets(0.0, 0.0, (0.5, 0.0), two_arc_time_from_rest(0.5))
+
+
+def relay_arrival_time(psi0, phi0, mode, step=2e-4, radius=2e-3):
+    """
+    Time for the ideal relay on the exact switch line to come within ``radius``.
+
+    Each sample holds the relay's u and rotates the phase point exactly about (u, 0).
+    """
+    line = SwitchLine('exact', mode)
+    target = complex(*line.target)
+    z, t = complex(psi0, phi0), 0.0
+    turn = complex(math.cos(step), -math.sin(step))
+    while abs(z - target) > radius and t < 20.0:
+        u = line.relay(z.real, z.imag)
+        z = u + (z - u) * turn
+        t += step
+    return t
+
+
+@pytest.mark.parametrize('mode, psi0, phi0', [
+    ('start', -2.49, -1.58), ('start', 1.81, 0.49), ('start', -0.17, 1.64),
+    ('braking', 2.35, 0.51), ('braking', -1.21, -1.12), ('braking', 0.96, 2.59),
+])
+def test_exact_switch_lines_are_time_optimal(mode, psi0, phi0):
+    # A second, independent method for the switch lines of THEORY section 4: the relay
+    # must arrive in the LP's minimum time.  It stops short by an arc of length
+    # ``radius`` on the last circle (radius 2 for the start, 1 for braking), which takes
+    # radius / R; the sampled relay adds up to a step per switch.
+    last_radius = 2.0 if mode == 'start' else 1.0
+    arrival = relay_arrival_time(psi0, phi0, mode) + 2e-3 / last_radius
+    lo, hi = minimum_time_bounds(psi0, phi0, mode)
+    assert lo - 1e-3 <= arrival <= hi + 1e-3
 
 
 @pytest.mark.parametrize('workers', [1, 2])
