@@ -49,14 +49,12 @@ class SwayObserver:
         self.bandwidth = bandwidth
         self.theta = 0.0
         self.v_load = 0.0
-        self._v_prev = 0.0
         self.initialised = False
 
     def reset(self, theta_rad: float, trolley_velocity_mps: float) -> None:
         """Start from a measured angle with the load assumed moving with the trolley."""
         self.theta = theta_rad
         self.v_load = trolley_velocity_mps
-        self._v_prev = trolley_velocity_mps
         self.initialised = True
 
     def _transition(self, length: float, rate: float, dt: float):
@@ -86,17 +84,21 @@ class SwayObserver:
         g2 = (r1 - a11 * g1) / a12
         return (f11, f12, f21, f22), (g1, g2)
 
-    def update(self, theta_meas: float, v_trolley: float, length: float, rate: float,
+    def update(self, theta_meas: float, v_mean: float, length: float, rate: float,
                dt: float) -> Tuple[float, float]:
-        """Predict over dt with the trolley velocity, correct with the angle; return state."""
+        """
+        Predict over dt, correct with the measured angle; return (theta rad, v_load m/s).
+
+        ``v_mean`` is the trolley's mean velocity over the step, m/s: the speed changes
+        within a sample (a drive that jumps its speed does so right after it), so the
+        caller supplies the mean from its drive model rather than a sample.
+        """
         if not self.initialised:
-            self.reset(theta_meas, v_trolley)
+            self.reset(theta_meas, v_mean)
             return self.theta, self.v_load
         (f11, f12, f21, f22), (g1, g2) = self._transition(length, rate, dt)
-        v_in = 0.5 * (v_trolley + self._v_prev)  # the speed changes within a sample
-        th = f11 * self.theta + f12 * self.v_load + g1 * v_in
-        vl = f21 * self.theta + f22 * self.v_load + g2 * v_in
-        self._v_prev = v_trolley
+        th = f11 * self.theta + f12 * self.v_load + g1 * v_mean
+        vl = f21 * self.theta + f22 * self.v_load + g2 * v_mean
         if not math.isfinite(theta_meas):
             self.theta, self.v_load = th, vl
             return th, vl
@@ -113,9 +115,9 @@ class SwayObserver:
         self.theta, self.v_load = th + k1 * innov, vl + k2 * innov
         return self.theta, self.v_load
 
-    def predict_only(self, v_trolley: float, length: float, rate: float, dt: float):
+    def predict_only(self, v_mean: float, length: float, rate: float, dt: float):
         """Dead-reckon over dt when the angle sample is missing."""
-        return self.update(math.nan, v_trolley, length, rate, dt)
+        return self.update(math.nan, v_mean, length, rate, dt)
 
 
 class CableLengthFilter:

@@ -54,7 +54,7 @@ import math
 from typing import Optional, Tuple
 
 from .config import ControllerConfig
-from .drive import hold, hold_response
+from .drive import hold, hold_deficit, hold_response
 from .errors import ParameterError
 from .estimator import CableLengthFilter, SwayObserver
 from .planner import DrivePhase, PhaseState
@@ -251,18 +251,21 @@ class AntiSwayController:
             return self._last_output  # no time has passed: nothing new to decide
         dt = math.nan if self._t_prev is None else t - self._t_prev
         gap = not (dt <= max(cfg.max_missing_s, 0.05))  # NaN (first sample) counts as a gap
-        vel_pred = self._velocity
+        vel_pred, v_mean = self._velocity, self._velocity
         if not gap:
             self._period = dt if math.isnan(self._period) else 0.9 * self._period + 0.1 * dt
             # The drive held the last command since the previous sample.
-            self._ref, vel_pred = hold(cfg.drive_accel_limit_mps2, cfg.drive_lag_s, self._ref,
-                                       self._velocity, self._command, dt)
+            a, lag = cfg.drive_accel_limit_mps2, cfg.drive_lag_s
+            owed = hold_deficit(a, lag, self._ref, self._velocity, self._command)
+            self._ref, vel_pred = hold(a, lag, self._ref, self._velocity, self._command, dt)
+            owed -= hold_deficit(a, lag, self._ref, vel_pred, self._command)
+            v_mean = self._command - owed / dt
         self._t_prev = t
 
         if self._sample_usable(measurements):
             resume = self._mode is Mode.FAULT or (gap and self._move is not None)
             self._missing_since = None
-            self._estimate(measurements, None if gap else dt)
+            self._estimate(measurements, None if gap else dt, v_mean, vel_pred)
             if resume:
                 self._resume()
         else:
@@ -270,7 +273,7 @@ class AntiSwayController:
                 self._missing_since = t
             if gap or t - self._missing_since > cfg.max_missing_s:
                 return self._enter_fault()
-            self._dead_reckon(dt, vel_pred)
+            self._dead_reckon(dt, vel_pred, v_mean)
 
         out = self._decide()
         self._command = out.velocity_command_mps
@@ -289,8 +292,16 @@ class AntiSwayController:
             return False
         return cfg.cable_min_m <= m.cable_length_m <= cfg.cable_max_m
 
-    def _estimate(self, m: Measurements, dt: Optional[float]) -> None:
-        """Fold a good sample in; ``dt`` None after a gap too long to predict across."""
+    def _estimate(self, m: Measurements, dt: Optional[float], v_mean: float,
+                  v_end: float) -> None:
+        """
+        Fold a good sample in; ``dt`` None after a gap too long to predict across.
+
+        The observer's input is the trolley's mean velocity over the step: the drive
+        model's (``v_mean``, m/s, from the velocity measured at the step's start), plus
+        half the model's miss at its end (``v_end`` against the measurement), so a
+        drive that differs from its model still enters with its measured speed.
+        """
         if dt is None:
             self._cable = CableLengthFilter()
             self._cable.update(m.cable_length_m, 0.0)
@@ -298,14 +309,15 @@ class AntiSwayController:
             self._ref = m.trolley_velocity_mps  # the drive's state is only known as measured
         else:
             length, rate = self._cable.update(m.cable_length_m, dt)
-            self._observer.update(m.sway_angle_rad, m.trolley_velocity_mps, length, rate, dt)
+            v_mean += 0.5 * (m.trolley_velocity_mps - v_end)
+            self._observer.update(m.sway_angle_rad, v_mean, length, rate, dt)
         self._position = m.trolley_position_m
         self._velocity = m.trolley_velocity_mps
 
-    def _dead_reckon(self, dt: float, vel_pred: float) -> None:
+    def _dead_reckon(self, dt: float, vel_pred: float, v_mean: float) -> None:
         """Bridge a missing sample with the drive model and the observer's prediction."""
-        self._position += 0.5 * (self._velocity + vel_pred) * dt
-        self._observer.predict_only(vel_pred, self._cable.length, self._cable.rate, dt)
+        self._position += v_mean * dt
+        self._observer.predict_only(v_mean, self._cable.length, self._cable.rate, dt)
         self._velocity = vel_pred
 
     def _enter_fault(self) -> ControlOutput:

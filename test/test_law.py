@@ -1,0 +1,192 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The control law in closed loop with the nonlinear simulated gantry."""
+
+import dataclasses
+import math
+
+from antisway_ros.core.config import ControllerConfig
+from antisway_ros.core.drive import DriveModel
+from antisway_ros.core.errors import ParameterError
+from antisway_ros.core.law import AntiSwayController, Mode
+from antisway_ros.core.plant import GantryPlant, Measurements, PlantConfig, SensorModel
+from antisway_ros.core.scenario import Scenario
+from antisway_ros.core.simulator import run_closed_loop, run_scenario
+import numpy as np
+import pytest
+
+G = 9.80665
+QUIET = SensorModel(angle_noise_rad=0.0, velocity_noise_mps=0.0, position_noise_m=0.0,
+                    cable_length_noise_m=0.0)
+
+
+def bound_s(distance_m, v_max_mps, cable_m):
+    """THEORY.md Sec. 4: D/Vmax + 2 (acos(1/4) + acos(7/8) - acos(1/4) + acos(7/8)) tau0."""
+    return distance_m / v_max_mps + 4.0 * math.acos(7.0 / 8.0) * math.sqrt(cable_m / G)
+
+
+def test_nominal_move_meets_the_issue_bounds():
+    # 20 m at 1 m/s, 10 m cable, 50 ms lag, 3 m/s^2, sensor noise.
+    record = run_scenario(Scenario.load('config/scenarios/nominal_20m.yaml'))
+    m = record.metrics
+    assert bound_s(20.0, 1.0, 10.0) == pytest.approx(22.04, abs=0.005)
+    assert m.settled
+    assert m.residual_sway_m < 0.020
+    assert m.position_error_m < 0.010
+    assert m.transfer_time_s <= 1.05 * bound_s(20.0, 1.0, 10.0)
+    # Start, cruise, braking: two reversals, each in the start and in the braking.
+    assert m.switch_count == 4
+
+
+def test_move_with_hoisting_from_10_to_4_m_meets_the_bounds():
+    scenario = Scenario.load('config/scenarios/hoisting_10_to_4m.yaml')
+    record = run_scenario(scenario)
+    lengths = record.series.cable_length_m
+    assert lengths[0] == pytest.approx(10.0) and lengths[-1] == pytest.approx(4.0)
+    assert record.metrics.settled
+    assert record.metrics.residual_sway_m < 0.020
+    assert record.metrics.position_error_m < 0.010
+
+
+def run(target, *, start=0.0, v_max=1.0, cable=10.0, sensors=QUIET, targets=None,
+        duration=30.0, drive=DriveModel(), **law):
+    config = ControllerConfig(v_max_mps=v_max, rail_min_m=-100.0, rail_max_m=100.0,
+                              drive_lag_s=drive.lag_s,
+                              drive_accel_limit_mps2=min(drive.accel_limit_mps2, 1e6), **law)
+    plant = PlantConfig(trolley_position_m=start, cable_length_m=cable, sensors=sensors,
+                        drive=drive)
+    return run_closed_loop(plant, AntiSwayController(config), targets or [(0.5, target)],
+                           duration, 3, v_max_mps=v_max)
+
+
+def test_moves_toward_minus_x_mirror_those_toward_plus_x():
+    ahead, back = run(15.0), run(-15.0)
+    assert back.metrics.settled
+    assert np.allclose(back.series.trolley_position_m, -ahead.series.trolley_position_m,
+                       atol=1e-9)
+    assert np.allclose(back.series.sway_angle_rad, -ahead.series.sway_angle_rad, atol=1e-9)
+
+
+def test_short_move_lowers_the_level_and_ends_without_overshoot():
+    tau0 = math.sqrt(10.0 / G)
+    distance = 1.0
+    assert distance < 2 * (math.acos(0.25) - math.acos(0.875)) * 1.0 * tau0  # short
+    record = run(distance, duration=15.0)
+    s, m = record.series, record.metrics
+    assert m.settled
+    assert m.residual_sway_m < 0.020 and m.position_error_m < 0.010
+    assert np.max(np.abs(s.command_mps)) < 1.0                # a lower velocity level
+    assert np.max(s.trolley_position_m) <= distance + 0.005    # no overshoot
+
+
+def test_new_target_ahead_while_moving_extends_the_move():
+    record = run(None, targets=[(0.5, 20.0), (5.0, 30.0)], duration=40.0)
+    assert record.metrics.settled
+    assert record.series.trolley_position_m[-1] == pytest.approx(30.0, abs=0.01)
+    assert record.metrics.residual_sway_m < 0.02
+
+
+def test_new_target_behind_brakes_to_rest_and_goes_back():
+    record = run(None, targets=[(0.5, 20.0), (8.0, 3.0)], duration=40.0)
+    s = record.series
+    assert np.max(s.trolley_position_m) < 20.0            # gave up the first target
+    assert s.trolley_position_m[-1] == pytest.approx(3.0, abs=0.01)
+    assert record.metrics.residual_sway_m < 0.02
+
+
+def test_paper_law_on_an_ideal_drive_settles():
+    # The paper's relay as published (no compensation) is right for the drive it assumes.
+    record = run(20.0, drive=DriveModel(lag_s=0.0, accel_limit_mps2=math.inf),
+                 drive_compensation=False, duration=30.0)
+    assert record.metrics.settled
+    assert record.metrics.transfer_time_s <= 1.05 * bound_s(20.0, 1.0, 10.0)
+
+
+def test_piecewise_linear_lines_also_meet_the_bounds():
+    record = run(20.0, switch_line='piecewise_linear', sensors=SensorModel())
+    assert record.metrics.settled
+    assert record.metrics.residual_sway_m < 0.02 and record.metrics.position_error_m < 0.01
+
+
+def sample(**values):
+    base = {'sway_angle_rad': 0.0, 'trolley_velocity_mps': 0.0, 'trolley_position_m': 0.0,
+            'cable_length_m': 10.0}
+    base.update(values)
+    return Measurements(**base)
+
+
+def test_missing_measurements_are_bridged_then_stop_the_drive():
+    law = AntiSwayController(ControllerConfig(max_missing_s=0.1))
+    plant = GantryPlant(PlantConfig(sensors=QUIET), seed=0)
+    law.set_target(20.0)
+    t = 0.0
+    for _ in range(200):               # 2 s of a good start
+        out = law.step(plant.measure(), t)
+        plant.advance(out.velocity_command_mps, 0.01)
+        t += 0.01
+    moving = out.velocity_command_mps
+    assert moving != 0.0
+    bad = [sample(sway_angle_rad=math.nan), sample(cable_length_m=math.inf),
+           sample(trolley_velocity_mps=None), sample(cable_length_m=-1.0)]
+    outputs = []
+    for k in range(20):                # 0.2 s without a usable sample
+        outputs.append(law.step(bad[k % len(bad)], t))
+        t += 0.01
+    commands = [o.velocity_command_mps for o in outputs]
+    assert all(math.isfinite(c) for c in commands)
+    assert outputs[5].mode is not Mode.FAULT          # bridged by prediction
+    assert outputs[-1].mode is Mode.FAULT and commands[-1] == 0.0
+    plant.advance(0.0, 0.2)
+    out = law.step(plant.measure(), t)                # good data again: resume the move
+    assert out.mode is not Mode.FAULT
+    for _ in range(3000):
+        t += 0.01
+        plant.advance(out.velocity_command_mps, 0.01)
+        out = law.step(plant.measure(), t)
+    assert out.mode is Mode.SETTLED
+    assert plant.state.trolley_position_m == pytest.approx(20.0, abs=0.02)
+
+
+def test_first_sample_unusable_gives_a_stopped_drive():
+    out = AntiSwayController().step(sample(sway_angle_rad=math.nan), 0.0)
+    assert out.velocity_command_mps == 0.0 and out.mode is Mode.FAULT
+
+
+@pytest.mark.parametrize('target,match', [
+    (math.nan, 'finite'), (math.inf, 'finite'), (150.0, 'rail limits'), (-0.5, 'rail limits'),
+    ('x', 'number')])
+def test_bad_targets_are_refused_with_the_reason(target, match):
+    law = AntiSwayController(ControllerConfig(rail_min_m=0.0, rail_max_m=100.0))
+    with pytest.raises(ParameterError, match=match):
+        law.set_target(target)
+
+
+@pytest.mark.parametrize('field,value,match', [
+    ('v_max_mps', 0.0, 'v_max_mps'), ('v_max_mps', math.nan, 'v_max_mps'),
+    ('switch_line', 'spline', 'switch_line'), ('drive_lag_s', -0.1, 'drive_lag_s'),
+    ('cable_min_m', 60.0, 'cable_min_m')])
+def test_bad_controller_parameters_are_named(field, value, match):
+    with pytest.raises(ParameterError, match=match):
+        ControllerConfig(**{field: value})
+
+
+def test_reconfigure_waits_for_the_end_of_the_move():
+    law = AntiSwayController()
+    law.step(sample(), 0.0)
+    law.set_target(10.0)
+    law.step(sample(), 0.01)
+    law.reconfigure(dataclasses.replace(law.config, v_max_mps=0.5))
+    assert law.config.v_max_mps == 1.0          # not half way through a manoeuvre
+    with pytest.raises(ParameterError):
+        law.reconfigure({'v_max_mps': 0.5})
