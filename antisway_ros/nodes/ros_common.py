@@ -28,6 +28,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -42,6 +43,7 @@ __all__ = ['qos_profile', 'message_class', 'allowed_text', 'parameter_descriptor
 
 #: Exit status of a node whose parameters are invalid at start-up.
 EXIT_CONFIG_ERROR = 2
+_RCLError = rclpy_implementation.RCLError
 
 #: The Measurements field carried by each topic of interfaces.MEASUREMENT_TOPICS, in order.
 MEASUREMENT_FIELDS = ('sway_angle_rad', 'trolley_velocity_mps', 'trolley_position_m',
@@ -210,6 +212,11 @@ def run_node(make_node: Callable[[], Node], usage: str,
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except _RCLError:
+        # rclpy's signal handler shuts the context down from its own thread; caught while
+        # the executor builds its wait set, that surfaces as an RCLError: a normal stop.
+        if rclpy.ok():
+            raise
     except AntiswayError as err:
         print(f'error: {err}', file=sys.stderr)
         return EXIT_CONFIG_ERROR

@@ -30,15 +30,18 @@ Timing modes
   sample k+1.  This is the order of :func:`antisway_ros.core.simulator.run_scenario`
   (measure, law step, advance), so the same scenario and seed give the same run.  If no
   command arrives within ``lockstep_timeout_s`` of wall time (no controller), the
-  plant advances with the held command.  Everything happens in callbacks (command
+  plant advances with the held command.  The first sample waits (at most that long)
+  until a controller is matched.  Everything happens in callbacks (command
   subscription, wall timers), so it works in one executor with the controller as well
   as across processes.
 * Sim time, paced (``use_sim_clock: true, lockstep: false``): a wall timer advancing
   ``real_time_factor`` simulated seconds per wall second, publishing ``/clock``.
 
-Caveat of lockstep across processes: a command that arrives after its sample timed out
-is taken as the answer to the next sample (the command carries no stamp), so keep the
-timeout well above the controller's response time.
+Caveats of lockstep across processes: discovery is asymmetric, so the controller may
+still miss the first samples after the gantry sees it matched (each costs a timeout, at
+rest); and a command that arrives after its sample timed out is taken as the answer to
+the next sample (the command carries no stamp), so keep the timeout well above the
+controller's response time.
 """
 
 from dataclasses import replace
@@ -66,7 +69,7 @@ __all__ = ['SimGantryNode', 'PARAMETERS', 'PLANT_PARAMETER_SPECS', 'main',
            'plant_from_parameters']
 
 _WARN_PERIOD_S = 1.0
-#: Delay before the first sample, s of wall time: lets the nodes of one process be built.
+#: Poll period, s of wall time, of the lockstep start (waiting for the controller).
 _START_DELAY_S = 0.01
 
 
@@ -172,7 +175,8 @@ class SimGantryNode(Node):
             Float64, interfaces.VELOCITY_COMMAND.name, self._on_command,
             qos_profile(interfaces.VELOCITY_COMMAND.qos))
 
-        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        wall = self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._created = wall.now()
         if self._lockstep:
             self._start_timer = self.create_timer(_START_DELAY_S, self._on_start, clock=wall)
             self._watchdog = self.create_timer(self._timeout_s, self._on_watchdog, clock=wall,
@@ -217,6 +221,15 @@ class SimGantryNode(Node):
             self._advance_and_publish()
 
     def _on_start(self) -> None:
+        # Across processes discovery takes a while: a sample published before the
+        # controller's subscriptions match is lost and costs a timeout.  So the first
+        # sample waits for a matched controller, at most lockstep_timeout_s.
+        controller_matched = (self._command_sub.get_publisher_count() > 0 and all(
+            pub.get_subscription_count() > 0
+            for pub in self._measurement_pubs + [self._clock_pub]))
+        waited_s = (self._wall.now() - self._created).nanoseconds * 1e-9
+        if not controller_matched and waited_s < self._timeout_s:
+            return
         self.destroy_timer(self._start_timer)
         self._publish_sample()
 
