@@ -23,8 +23,8 @@ only difference is time passing through integer nanoseconds on /clock.
 import json
 import math
 
+from antisway_ros.cli.demo import default_scenario_path, run_in_process
 from antisway_ros.cli.demo import main as demo_main
-from antisway_ros.cli.demo import run_in_process
 from antisway_ros.core.metrics import THREE_PHASE_EXTRA
 from antisway_ros.core.scenario import Scenario
 from antisway_ros.core.simulator import run_scenario
@@ -102,6 +102,11 @@ def test_target_change_while_moving(tmp_path):
     assert node_run.metrics.settled
     amplitude = s.cable_length_m[-100:] * np.abs(np.sin(s.sway_angle_rad[-100:]))
     assert amplitude.max() < 0.02
+
+
+def test_demo_default_scenario_exists():
+    assert default_scenario_path().is_file()
+    assert Scenario.load(str(default_scenario_path())).targets
 
 
 def test_demo_prints_the_summary_as_json(tmp_path, capsys):

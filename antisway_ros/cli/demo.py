@@ -269,7 +269,7 @@ def main(args=None) -> int:
     parser = argparse.ArgumentParser(
         prog='demo', description='Controller and simulated gantry in one process, on sim '
         'time, for one scenario; prints transfer time, phases, sway and position error.')
-    parser.add_argument('--scenario', type=Path, default=None,
+    parser.add_argument('--scenario', type=Path, default=None, metavar='FILE',
                         help=f'scenario YAML file (default: config/scenarios/{SCENARIO_NAME})')
     parser.add_argument('--record', action='store_true',
                         help='also record every topic into a bag under bags/')

@@ -144,7 +144,7 @@ class ControllerNode(Node):
     # -- read-only views (for tests and the demo) ---------------------------------------
     @property
     def config(self) -> ControllerConfig:
-        """Return the configuration the law runs with now."""
+        """Return the configuration last applied (a running move keeps its own to its end)."""
         return self._config
 
     @property
@@ -254,8 +254,8 @@ class ControllerNode(Node):
     def _reconfigure(self, config: ControllerConfig) -> None:
         self._law.reconfigure(config)
         self._config = config
-        self.get_logger().info('parameters updated; motion parameters apply from the next '
-                               'target')
+        self.get_logger().info('parameters updated: in force now when idle, else from the '
+                               'end of the current move')
 
     # -- supervision -------------------------------------------------------------------
     def _check_staleness(self) -> None:
