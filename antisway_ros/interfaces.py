@@ -74,10 +74,14 @@ MARKERS = TopicSpec('gantry/markers', 'visualization_msgs/msg/MarkerArray',
 TARGET_POSITION = TopicSpec('antisway/target_position', 'std_msgs/msg/Float64',
                             'm, trolley target on the rail', LATCHED_QOS)
 CONTROLLER_STATE = TopicSpec('antisway/state', 'std_msgs/msg/Float64MultiArray',
-                             'fields antisway_ros.core.law.STATE_FIELDS', STATE_QOS)
+                             'every step, in order: mode_code, psi, phi (decision phase point, '
+                             'move frame, dimensionless), switch_line_phi, braking_point_m, '
+                             'target_position_m, velocity_level_mps, velocity_command_mps',
+                             STATE_QOS)
 CONTROLLER_MODE = TopicSpec('antisway/mode', 'std_msgs/msg/String',
                             'idle, start, cruise, braking, settled, fault', LATCHED_QOS)
-DIAGNOSTICS = TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', '', STATE_QOS)
+DIAGNOSTICS = TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
+                        'controller status: OK / WARN / ERROR with key values', STATE_QOS)
 CLOCK = TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 's (sim time)',
                   QosSpec(reliable=True, transient_local=False, depth=1))
 

@@ -30,7 +30,9 @@ SWITCH_LINE_KINDS = ('exact', 'piecewise_linear')
 
 CONTROLLER_PARAMETERS = (
     ParamSpec('v_max_mps', 1.0, 'Velocity level Vmax of the trolley drive; the command is '
-              '+-Vmax or 0 (a short move uses a lower level)', 'm/s', 0.0, 10.0, low_open=True),
+              '+-Vmax or 0 (a short move uses a lower level; with subsample_switching a '
+              'switching sample carries one intermediate set-point)', 'm/s', 0.0, 10.0,
+              low_open=True),
     ParamSpec('g_mps2', 9.80665, 'Gravity', 'm/s^2', 0.0, 30.0, low_open=True),
     ParamSpec('switch_line', 'exact', 'Switch lines: exact semicircle chains or the '
               "paper's piecewise-linear approximation", choices=SWITCH_LINE_KINDS),
@@ -50,10 +52,12 @@ CONTROLLER_PARAMETERS = (
               'rejected', 'm', 0.0, 1000.0, low_open=True),
     ParamSpec('cruise_tolerance', 0.03, 'Phase-plane radius around (1, 0) at which the start '
               'latches into cruise (motion without oscillation)', '', 0.0, 0.5),
-    ParamSpec('dead_zone_position_m', 0.005, 'Dead zone at the end point: trolley position '
-              'error that counts as arrived', 'm', 0.0, 1.0),
-    ParamSpec('dead_zone_sway_m', 0.01, 'Dead zone at the end point: load sway amplitude '
-              'that counts as arrived', 'm', 0.0, 1.0),
+    ParamSpec('dead_zone_position_m', 0.005, 'Dead zone at the end point: a target this '
+              'close needs no move; a trolley settled more than twice this far from the '
+              'target makes a correcting move', 'm', 0.0, 1.0),
+    ParamSpec('dead_zone_sway_m', 0.01, "Dead zone at the end point of the paper's relay "
+              '(drive_compensation false): braking stops the drive once the load is this '
+              'close to rest (sway amplitude)', 'm', 0.0, 1.0),
     ParamSpec('observer_bandwidth', 2.0, 'Sway observer poles as a multiple of the '
               "pendulum's natural frequency sqrt(g/L)", '', 0.2, 20.0),
     ParamSpec('max_missing_s', 0.1, 'How long the law bridges missing or non-finite '
