@@ -23,6 +23,7 @@ length D leaves ``2 (Vmax / w) |sin(w D / (2 Vmax))|``; a shaper whose impulses
 ``A_i`` at ``t_i`` are tuned to ``w'`` scales that by ``|sum A_i exp(-j w t_i)|``.
 """
 
+import cmath
 import math
 
 from antisway_ros.core.config import ControllerConfig
@@ -38,7 +39,8 @@ PERIOD = 0.01
 #: Cable length whose half period pi sqrt(L/g) is exactly 2 s: every shaper edge of a
 #: move starting on a sample with D / Vmax a whole number of samples falls on a sample.
 L_ALIGNED = G * (2.0 / math.pi) ** 2
-CONFIG = ControllerConfig(v_max_mps=V_MAX, g_mps2=G)
+#: The textbook shapers: raw velocity steps (no ramp for the drive).
+CONFIG = ControllerConfig(v_max_mps=V_MAX, g_mps2=G, drive_compensation=False)
 
 
 def run(shaper, target_m, start_m, length_m, true_length_m=None, duration_s=20.0,
@@ -53,6 +55,8 @@ def run(shaper, target_m, start_m, length_m, true_length_m=None, duration_s=20.0
     w = math.sqrt(G / (true_length_m or length_m))
     x, v, q, q_rate = start_m, 0.0, 0.0, 0.0
     outputs = []
+    # A step before the target, as in a running loop: the shaper learns the period.
+    shaper.step(Measurements(0.0, 0.0, x, length_m), -PERIOD)
     shaper.set_target(target_m, 0.0)
     for k in range(int(round(duration_s / PERIOD))):
         t = k * PERIOD
@@ -66,6 +70,46 @@ def run(shaper, target_m, start_m, length_m, true_length_m=None, duration_s=20.0
         q, q_rate = q * c + q_rate / w * s, -q * w * s + q_rate * c
         x += v * PERIOD
     return x, math.hypot(q, q_rate / w), outputs
+
+
+def run_through_drive(shaper, target_m, length_m, accel, lag, duration_s=16.0, substeps=20):
+    """
+    Like :func:`run` from 0 m, with a drive between command and trolley (written here).
+
+    The ramp generator moves r toward the held command at ``accel`` (m/s^2) and the
+    speed follows r with the lag ``lag`` (s): V' = (r - V) / lag.  The pendulum
+    ``q'' = -w^2 q - V'`` is integrated with RK4, ``substeps`` per sample.
+    Returns (trolley position m, residual sway amplitude m, outputs).
+    """
+    w2 = G / length_m
+    y = [0.0, 0.0, 0.0, 0.0]   # x, V, q, q'
+    ref = 0.0
+    outputs = []
+    shaper.step(Measurements(0.0, 0.0, 0.0, length_m), -PERIOD)
+    shaper.set_target(target_m, 0.0)
+    h = PERIOD / substeps
+    for k in range(int(round(duration_s / PERIOD))):
+        out = shaper.step(Measurements(y[2] / length_m, y[1], y[0], length_m), k * PERIOD)
+        outputs.append((k * PERIOD, out))
+        c = out.velocity_command_mps
+
+        def ramp(s, r0=ref, c=c):
+            return r0 + math.copysign(min(accel * s, abs(c - r0)), c - r0)
+
+        def rhs(s, y):
+            acc = (ramp(s) - y[1]) / lag
+            return [y[1], acc, y[3], -w2 * y[2] - acc]
+
+        for i in range(substeps):
+            s0 = i * h
+            k1 = rhs(s0, y)
+            k2 = rhs(s0 + h / 2, [a + h / 2 * b for a, b in zip(y, k1)])
+            k3 = rhs(s0 + h / 2, [a + h / 2 * b for a, b in zip(y, k2)])
+            k4 = rhs(s0 + h, [a + h * b for a, b in zip(y, k3)])
+            y = [a + h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
+                 for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
+        ref = ramp(PERIOD)
+    return y[0], math.hypot(y[2], y[3] / math.sqrt(w2)), outputs
 
 
 def plain_residual(distance_m, length_m):
@@ -203,3 +247,46 @@ def test_bad_target_is_rejected(value, match):
 def test_bad_config_is_rejected():
     with pytest.raises(ParameterError, match='ControllerConfig'):
         ZVDShaper({'v_max_mps': 1.0})
+
+
+ACCEL, LAG = 3.0, 0.05
+
+
+def test_compensated_shapers_ramp_within_the_drive_limit():
+    # With drive_compensation the unshaped steps are ramped at the drive's limit a:
+    # the move lasts D / Vmax + k pi tau0 + Vmax / a, and the command never changes by
+    # more than a per second between samples.
+    config = CONFIG.replaced(drive_compensation=True, drive_accel_limit_mps2=ACCEL)
+    half = math.pi * math.sqrt(L_ALIGNED / G)
+    for shaper_class, k in ((VelocityStep, 0), (ZVShaper, 1), (ZVDShaper, 2)):
+        x, residual, outputs = run(shaper_class(config), 17.0, 10.0, L_ALIGNED)
+        assert x == pytest.approx(17.0, abs=1e-12)
+        commands = [out.velocity_command_mps for _, out in outputs]
+        assert max(abs(b - a) for a, b in zip(commands, commands[1:])) \
+            <= ACCEL * PERIOD * (1 + 1e-9)
+        moving = [t for t, out in outputs if out.velocity_command_mps != 0.0]
+        duration = 7.0 / V_MAX + k * half + V_MAX / ACCEL
+        assert moving[-1] == pytest.approx(duration - PERIOD, abs=PERIOD + 1e-9)
+        assert modes_at(outputs, [moving[-1] + PERIOD]) == [Mode.SETTLED]
+
+
+def test_rate_limited_drive_detunes_raw_zvd_and_compensation_restores_it():
+    # Raw ZVD steps of 1/4, 1/2, 1/4 Vmax ramp for different times (dV / a), so the
+    # drive delays them unequally.  Each ramp is an acceleration pulse of dV over
+    # d = |dV| / a: its sway phasor is dV exp(j w t) (exp(j w d) - 1) / (j w d), and the
+    # lag scales the sum by 1 / |1 + j w T|; the residual amplitude is |sum| / w.
+    w = math.sqrt(G / L_ALIGNED)
+    half = math.pi / w
+    steps = [(0.0, 0.25), (half, 0.5), (2 * half, 0.25),
+             (7.0, -0.25), (7.0 + half, -0.5), (7.0 + 2 * half, -0.25)]
+    phasor = sum(dv * cmath.exp(1j * w * t) * (cmath.exp(1j * w * abs(dv) / ACCEL) - 1)
+                 / (1j * w * abs(dv) / ACCEL) for t, dv in steps)
+    expected = abs(phasor) / w / abs(1 + 1j * w * LAG)
+    x, raw, _ = run_through_drive(ZVDShaper(CONFIG), 7.0, L_ALIGNED, ACCEL, LAG)
+    assert x == pytest.approx(7.0, abs=1e-9)
+    assert raw == pytest.approx(expected, rel=1e-4)
+    assert raw > 0.01
+    config = CONFIG.replaced(drive_compensation=True, drive_accel_limit_mps2=ACCEL)
+    x, compensated, _ = run_through_drive(ZVDShaper(config), 7.0, L_ALIGNED, ACCEL, LAG)
+    assert x == pytest.approx(7.0, abs=1e-9)
+    assert compensated < 0.05 * raw

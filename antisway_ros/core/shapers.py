@@ -33,10 +33,21 @@ reference from where that reference has got to, and the shaper goes on filtering
 with the same tuning, so the move still ends at the new target without residual
 sway on the tuned pendulum.
 
+With ``drive_compensation`` (as for the law) the unshaped steps are ramped at the
+drive's ``drive_accel_limit_mps2``: the shaped command then never asks for more than
+the limit (two ramps overlap only for very short cables), so the drive's ramp
+generator never limits it and the drive acts as a linear filter, which a shaper
+passes through undisturbed.  A rate limiter fed with raw steps is not linear: it
+delays a larger step more, which detunes the shaper (ZVD, whose steps differ in
+size, by far the most: measured 36 mm of residual sway at L = 8 m, Vmax = 1 m/s,
+3 m/s^2).  The ramp adds ``Vmax / a`` to each move.  Without compensation the
+reference is the textbook one above.
+
 The command is the mean of the shaped reference over the coming sample period
-(estimated from the interval between steps), so that a drive holding it for one
+(the interval between the last two steps), so that a drive holding it for one
 period covers exactly the shaped distance although the shaper's edges fall between
-samples.  Units: m, s, m/s.
+samples.  A shaper therefore needs one step before its first move can begin.
+Units: m, s, m/s.
 """
 
 from dataclasses import dataclass, field
@@ -51,10 +62,31 @@ from .plant import Measurements
 __all__ = ['ShapedMove', 'VelocityStep', 'ZVShaper', 'ZVDShaper']
 
 
+def _ramp(s: float, ramp_s: float) -> float:
+    """Return a unit step seen through a ramp of ``ramp_s`` seconds, s seconds after it."""
+    if ramp_s == 0.0:
+        return 1.0 if s >= 0.0 else 0.0
+    return min(max(s / ramp_s, 0.0), 1.0)
+
+
+def _ramp_integral(s: float, ramp_s: float) -> float:
+    """Integral of :func:`_ramp` from the step to s seconds after it, s."""
+    if s <= 0.0:
+        return 0.0
+    if s < ramp_s:
+        return 0.5 * s * s / ramp_s
+    return s - 0.5 * ramp_s
+
+
 @dataclass
 class ShapedMove:
     """
     One open-loop move: the unshaped reference and the shaper it is filtered with.
+
+    The unshaped reference is a sum of velocity steps, each seen through a linear ramp
+    of ``ramp_s`` (a moving average, so still a linear filter): ``velocity`` from
+    ``t_on`` until ``t_off``, reaching full speed ``ramp_s`` after each edge.  The
+    distance of a segment is ``velocity (t_off - t_on)`` whatever ``ramp_s``.
 
     Attributes
     ----------
@@ -66,8 +98,10 @@ class ShapedMove:
         Speed of the unshaped reference, m/s.
     impulses : tuple of (amplitude, delay s)
         The shaper, amplitudes summing to 1.
+    ramp_s : float
+        Time the unshaped reference takes from rest to ``v_max_mps``, s (0: a step).
     segments : list of (t_on s, t_off s, velocity m/s)
-        The unshaped reference: ``velocity`` on ``[t_on, t_off)``, 0 elsewhere.
+        The unshaped steps.
 
     """
 
@@ -75,35 +109,40 @@ class ShapedMove:
     target_m: float
     v_max_mps: float
     impulses: Tuple[Tuple[float, float], ...]
+    ramp_s: float = 0.0
     segments: List[Tuple[float, float, float]] = field(default_factory=list)
 
     def velocity(self, t: float) -> float:
         """Return the shaped velocity reference at time t, m/s."""
-        return sum(a * v for a, d in self.impulses for t_on, t_off, v in self.segments
-                   if t_on + d <= t < t_off + d)
+        r = self.ramp_s
+        return sum(a * v * (_ramp(t - d - t_on, r) - _ramp(t - d - t_off, r))
+                   for a, d in self.impulses for t_on, t_off, v in self.segments)
 
     def position(self, t: float) -> float:
         """Return the trolley position the shaped reference has reached at time t, m."""
+        r = self.ramp_s
         return self.start_m + sum(
-            a * v * min(max(t - d - t_on, 0.0), t_off - t_on)
+            a * v * (_ramp_integral(t - d - t_on, r) - _ramp_integral(t - d - t_off, r))
             for a, d in self.impulses for t_on, t_off, v in self.segments)
 
     def mean_velocity(self, t0: float, t1: float) -> float:
         """Return the mean of the shaped reference over [t0, t1), m/s (t1 > t0)."""
-        edges = (e for a, d in self.impulses for t_on, t_off, _ in self.segments
-                 for e in (t_on + d, t_off + d))
+        edges = (e + d + ramp for _, d in self.impulses for t_on, t_off, _ in self.segments
+                 for e in (t_on, t_off) for ramp in (0.0, self.ramp_s))
         if not any(t0 < e < t1 for e in edges):
-            return self.velocity(t0)   # exact level, free of the rounding of a difference
+            # Affine in between: the midpoint value is the mean, without the rounding
+            # of a difference of positions.
+            return self.velocity(0.5 * (t0 + t1))
         return (self.position(t1) - self.position(t0)) / (t1 - t0)
 
-    def reference_position(self, t: float) -> float:
-        """Return the position of the unshaped reference at time t, m."""
+    def step_position(self, t: float) -> float:
+        """Return where the unshaped steps have got to at time t (ramps aside), m."""
         return self.start_m + sum(v * min(max(t - t_on, 0.0), t_off - t_on)
                                   for t_on, t_off, v in self.segments)
 
     def redirect(self, target_m: float, t: float) -> None:
-        """Send the unshaped reference from where it is at time t (s) to ``target_m``."""
-        here = self.reference_position(t)
+        """Send the unshaped steps from where they are at time t (s) to ``target_m``."""
+        here = self.step_position(t)
         self.segments = [(t_on, min(t_off, t), v) for t_on, t_off, v in self.segments
                          if t_on < t]
         distance = target_m - here
@@ -115,7 +154,9 @@ class ShapedMove:
     @property
     def acceleration_end_s(self) -> float:
         """Time the shaped reference reaches full speed on its last segment, s."""
-        return self.segments[-1][0] + self.impulses[-1][1] if self.segments else -math.inf
+        if not self.segments:
+            return -math.inf
+        return self.segments[-1][0] + self.impulses[-1][1] + self.ramp_s
 
     @property
     def braking_start_s(self) -> float:
@@ -125,7 +166,9 @@ class ShapedMove:
     @property
     def end_s(self) -> float:
         """Time the shaped reference is back at rest at the target, s."""
-        return self.segments[-1][1] + self.impulses[-1][1] if self.segments else -math.inf
+        if not self.segments:
+            return -math.inf
+        return self.segments[-1][1] + self.impulses[-1][1] + self.ramp_s
 
 
 class _OpenLoopShaper:
@@ -179,7 +222,9 @@ class _OpenLoopShaper:
         """Plan a move from the measured position, tuned to the measured cable length."""
         half_period = math.pi * math.sqrt(m.cable_length_m / self.config.g_mps2)
         impulses = tuple((a, k * half_period) for a, k in self.IMPULSES)
-        move = ShapedMove(m.trolley_position_m, target_m, self.config.v_max_mps, impulses)
+        cfg = self.config
+        ramp_s = cfg.v_max_mps / cfg.drive_accel_limit_mps2 if cfg.drive_compensation else 0.0
+        move = ShapedMove(m.trolley_position_m, target_m, cfg.v_max_mps, impulses, ramp_s)
         move.redirect(target_m, t)
         return move
 
@@ -203,7 +248,9 @@ class _OpenLoopShaper:
         if self._t_prev is not None and t > self._t_prev:
             self._period = t - self._t_prev
         self._t_prev = t
-        if self._pending is not None:
+        if self._pending is not None and self._period > 0.0:
+            # The first command of a move must cover its first sample period; until
+            # two steps have shown how long that is, the move waits.
             self._take_pending(measurements, t)
         if self._fault:
             return ControlOutput(0.0, Mode.FAULT, velocity_level_mps=self.config.v_max_mps)
@@ -221,8 +268,7 @@ class _OpenLoopShaper:
                 mode = Mode.CRUISE
             else:
                 mode = Mode.START
-            command = (move.mean_velocity(t, t + self._period) if self._period > 0.0
-                       else move.velocity(t))
+            command = move.mean_velocity(t, t + self._period)
         return ControlOutput(command, mode, target_position_m=move.target_m,
                              braking_point_m=move.position(move.braking_start_s),
                              velocity_level_mps=move.v_max_mps)
