@@ -269,11 +269,13 @@ class DrivePhase:
         def resid(tau):
             return abs(self.residual_after(s, tau, final))
 
-        n = max(2, int(math.ceil(t_settle / 0.02)))
-        grid = [t_settle * k / n for k in range(n + 1)]
-        values = [resid(tau) for tau in grid]
-        first = next((k for k in range(n) if values[k] <= values[k + 1]
-                      and values[k] <= accept), None)
+        first = None
+        if t_settle > 1e-3:  # else the drive has as good as settled: rotation only
+            n = max(2, int(math.ceil(t_settle / 0.02)))
+            grid = [t_settle * k / n for k in range(n + 1)]
+            values = [resid(tau) for tau in grid]
+            first = next((k for k in range(n) if values[k] <= values[k + 1]
+                          and values[k] <= accept), None)
         if first is None:
             settled = self.hold(s, t_settle)
             jump = self.switch(settled, final).zc - settled.zc

@@ -1,0 +1,108 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The drive-aware terminal plan against an independent integration of the ODEs.
+
+The plan is computed in the planner's closed forms; the check integrates the linear
+pendulum and the drive (ramp generator + first-order lag) numerically with scipy, so a
+wrong closed form cannot agree with it by construction.
+"""
+
+import math
+
+from antisway_ros.core.planner import DrivePhase
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+
+def integrate(levels, durations, final, accel, lag, state0, settle=12.0):
+    """Integrate psi, phi, trolley x, ramp r, speed u through a command sequence."""
+    commands = list(zip(levels, durations)) + [(final, settle)]
+    y = np.array(state0, dtype=float)   # psi, phi, x, r, u
+
+    def rhs(t, y, c):
+        psi, phi, x, r, u = y
+        gap = c - r
+        dr = 0.0 if abs(gap) < 1e-12 else math.copysign(accel, gap)
+        du = (r - u) / lag
+        return [phi, u - psi, u, dr, du]
+
+    def reached(t, y, c):
+        return y[3] - c
+    for c, tau in commands:
+        if tau <= 0:
+            continue
+        reached.terminal = True
+        sol = solve_ivp(rhs, (0, tau), y, args=(c,), events=reached, rtol=1e-11, atol=1e-12,
+                        max_step=0.01)
+        y = sol.y[:, -1]
+        if sol.status == 1:  # the ramp reached the command: hold it there
+            y[3] = c
+            rest = tau - sol.t[-1]
+            reached.terminal = False
+            y = solve_ivp(lambda t, y: [y[1], y[4] - y[0], y[4], 0.0, (c - y[4]) / lag],
+                          (0, rest), y, rtol=1e-11, atol=1e-12, max_step=0.01).y[:, -1]
+    return y
+
+
+@pytest.mark.parametrize('cable_m', [2.0, 10.0, 20.0])
+def test_start_plan_ends_at_cruise_without_sway(cable_m):
+    tau0 = math.sqrt(cable_m / 9.80665)
+    accel, lag = 3.0 * tau0 / 1.0, 0.05 / tau0
+    drive = DrivePhase(accel, lag)
+    rest = drive.switch(drive.state(0.0, 0.0, 0.0, 0.0, 0.0), 1.0)
+    plan = drive.two_switch_plan(rest, -1.0, 1.0)
+    assert plan is not None
+    psi, phi, _, _, u = integrate((1.0, -1.0), plan, 1.0, accel, lag, (0, 0, 0, 0, 0))
+    assert u == pytest.approx(1.0, abs=1e-6)
+    assert math.hypot(psi - 1.0, phi) < 1e-5      # at (1, 0): cruise, no sway
+
+
+@pytest.mark.parametrize('cable_m', [2.0, 10.0, 20.0])
+def test_braking_plan_stops_without_sway_after_the_predicted_travel(cable_m):
+    tau0 = math.sqrt(cable_m / 9.80665)
+    accel, lag = 3.0 * tau0, 0.05 / tau0
+    drive = DrivePhase(accel, lag)
+    cruise = drive.state(1.0, 0.0, 1.0, 1.0, 1.0)
+    plan = drive.two_switch_plan(drive.switch(cruise, -1.0), 1.0, 0.0)
+    assert plan is not None
+    travel = drive.travel(cruise, (-1.0, 1.0), plan, 0.0)
+    psi, phi, x, _, u = integrate((-1.0, 1.0), plan, 0.0, accel, lag, (1, 0, 0, 1, 1))
+    assert abs(u) < 1e-6
+    assert math.hypot(psi, phi) < 1e-5            # at rest, no sway
+    assert x == pytest.approx(travel, abs=1e-5)
+
+
+def test_ideal_drive_reproduces_the_closed_form_plans():
+    ideal = DrivePhase(math.inf, 0.0)
+    rest = ideal.switch(ideal.state(0.0, 0.0, 0.0, 0.0, 0.0), 1.0)
+    assert ideal.two_switch_plan(rest, -1.0, 1.0) == pytest.approx(
+        (math.acos(0.25), math.acos(0.875)))
+    cruise = ideal.state(1.0, 0.0, 1.0, 1.0, 1.0)
+    braking = ideal.switch(cruise, -1.0)
+    plan = ideal.two_switch_plan(braking, 1.0, 0.0)
+    assert plan == pytest.approx((math.acos(0.875), math.acos(0.25)))
+    assert ideal.travel(cruise, (-1.0, 1.0), plan) == pytest.approx(
+        math.acos(0.25) - math.acos(0.875))
+
+
+def test_best_final_switch_finds_the_instant_on_the_last_arc():
+    # On the ideal last arc into (0, 0) at level +1 (circle of radius 1 about (1, 0)),
+    # from the point at angle 270 deg the origin is a quarter turn away.
+    ideal = DrivePhase(math.inf, 0.0)
+    s = ideal.state(1.0, -1.0, 1.0, 1.0, 1.0)
+    when, residual = ideal.best_final_switch(s, 0.0)
+    assert when == pytest.approx(math.pi / 2, abs=1e-6)
+    assert residual == pytest.approx(0.0, abs=1e-9)
