@@ -23,7 +23,10 @@ recorder nodes on sim time) is read back and checked against the core simulation
 """
 
 import math
+import os
 from pathlib import Path
+import select
+import signal
 import subprocess
 import sys
 import time
@@ -315,3 +318,31 @@ def test_a_recorded_ros_run_reads_back_as_the_core_simulation_and_replays_identi
     assert list(series.mode) == list(expected.mode)
     report = replay_offline(tmp_path / 'run', CONFIG)
     assert report.identical, report.summary()
+
+
+def test_ctrl_c_stops_a_replay_cleanly_and_closes_its_command_bag(taped_run, tmp_path):
+    _, messages = taped_run
+    bag = short_bag(tmp_path, messages, 20)
+    env = dict(os.environ, PYTHONPATH=str(REPO_ROOT), PYTHONUNBUFFERED='1')
+    # At a thousandth of the speed the replay is still running when it is interrupted.
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'antisway_ros.nodes.replay', str(bag), '--ros-args',
+         '-p', 'rate:=0.001', '-p', f'record_commands:={tmp_path / "commands"}'],
+        cwd=REPO_ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        log = []
+        give_up = time.monotonic() + 60.0
+        while not any('replaying' in line for line in log):
+            assert time.monotonic() < give_up and proc.poll() is None, ''.join(log)
+            if select.select([proc.stdout], [], [], 0.1)[0]:
+                log.append(proc.stdout.readline())
+        proc.send_signal(signal.SIGINT)
+        rest, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0
+    assert 'Traceback' not in ''.join(log) + rest
+    assert read_bag(tmp_path / 'commands', [interfaces.VELOCITY_COMMAND])[
+        interfaces.VELOCITY_COMMAND] == []

@@ -31,16 +31,18 @@ The node finishes after the last sample; ``main`` then exits.
 """
 
 from dataclasses import dataclass
+import signal
 import sys
 from typing import List, Optional, Tuple
 
 from builtin_interfaces.msg import Time
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import install_signal_handlers, SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
@@ -53,6 +55,8 @@ from ..core.params import ParamSpec
 from ..interfaces import CLOCK, MEASUREMENT_TOPICS, TARGET_POSITION, VELOCITY_COMMAND
 
 __all__ = ['ReplayNode', 'REPLAY_PARAMETERS', 'REPLAYED_TOPICS', 'main']
+
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 #: What a replay publishes from the bag.
 REPLAYED_TOPICS = MEASUREMENT_TOPICS + (TARGET_POSITION,)
@@ -244,12 +248,26 @@ def main(args=None) -> int:
         print(USAGE)
         return 0
     user_args = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
-    rclpy.init(args=argv)
+    overrides = [Parameter('bag', value=user_args[0])] if user_args else []
     node = None
     try:
-        overrides = [Parameter('bag', value=user_args[0])] if user_args else []
-        node = ReplayNode(parameter_overrides=overrides)
-        rclpy.spin_until_future_complete(node, node.finished)
+        # A Ctrl-C while node and executor are built would leave the command bag open
+        # with no node to close it, or a half-built executor: until both exist, a stop
+        # signal is only noted, and rclpy's handlers are installed after.
+        stop_signals = []
+        previous = {signum: signal.signal(signum, lambda signum, _: stop_signals.append(signum))
+                    for signum in _STOP_SIGNALS}
+        try:
+            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+            node = ReplayNode(parameter_overrides=overrides)
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+        finally:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
+            install_signal_handlers(SignalHandlerOptions.ALL)
+        if not stop_signals:
+            executor.spin_until_future_complete(node.finished)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except rclpy_implementation.RCLError as err:
