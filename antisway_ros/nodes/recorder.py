@@ -29,7 +29,6 @@ from pathlib import Path
 import sys
 
 from rclpy.clock import Clock, ClockType
-from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 
 from .ros_common import declare_parameter_table, message_class, qos_profile, run_node
@@ -40,8 +39,6 @@ from ..core.params import ParamSpec
 from ..interfaces import RECORDED_TOPICS
 
 __all__ = ['RecorderNode', 'RECORDER_PARAMETERS', 'bag_path_for', 'main']
-
-RCLError = rclpy_implementation.RCLError
 
 #: Subscriber queue depth: deep enough that a burst is not dropped while writing.
 RECORD_QUEUE_DEPTH = 100
@@ -156,15 +153,7 @@ USAGE = usage_text(
 
 def main(args=None) -> int:
     """Run the recorder until Ctrl-C or SIGTERM (``--help`` lists topics and parameters)."""
-    try:
-        return run_node(RecorderNode, USAGE, args)
-    except RCLError as err:
-        # rclpy's signal handler shuts the context down from another thread; if that
-        # happens while the executor builds its wait set, spin raises this instead of
-        # ExternalShutdownException.  The bag is closed by then: a normal stop.
-        if 'rcl_shutdown() was called' in str(err):
-            return 0
-        raise
+    return run_node(RecorderNode, USAGE, args)
 
 
 if __name__ == '__main__':

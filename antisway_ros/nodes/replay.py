@@ -270,9 +270,9 @@ def main(args=None) -> int:
             executor.spin_until_future_complete(node.finished)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except rclpy_implementation.RCLError as err:
+    except rclpy_implementation.RCLError:
         # A signal shut the context down while the executor built its wait set.
-        if 'rcl_shutdown() was called' not in str(err):
+        if rclpy.ok():
             raise
     except AntiswayError as err:
         print(f'error: {err}', file=sys.stderr)
