@@ -351,20 +351,23 @@ def test_advance_rejects_a_bad_period_and_ignores_a_bad_command():
     assert plant.state.command_mps == 1.0
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason='defect: PlantConfig/GantryPlant do not validate these fields')
-@pytest.mark.parametrize('kwargs, field', [
-    ({'g_mps2': -9.8}, 'g_mps2'),
-    ({'g_mps2': math.nan}, 'g_mps2'),
-    ({'sway_angle_rad': math.nan}, 'sway_angle_rad'),
-    ({'trolley_position_m': math.inf}, 'trolley_position_m'),
-    ({'sensors': SensorModel(rate_hz=0.0)}, 'rate_hz'),
-    ({'sensors': SensorModel(angle_noise_rad=-1.0)}, 'angle_noise_rad'),
+@pytest.mark.parametrize('build, field', [
+    (lambda: PlantConfig(g_mps2=-9.8), 'g_mps2'),
+    (lambda: PlantConfig(g_mps2=math.nan), 'g_mps2'),
+    (lambda: PlantConfig(sway_angle_rad=math.nan), 'sway_angle_rad'),
+    (lambda: PlantConfig(trolley_position_m=math.inf), 'trolley_position_m'),
+    (lambda: PlantConfig(load_mass_kg='a'), 'load_mass_kg'),
+    (lambda: PlantConfig(trolley_velocity_mps=5.0, drive=DriveModel(velocity_limit_mps=1.0)),
+     'velocity limit'),
+    (lambda: SensorModel(rate_hz=0.0), 'rate_hz'),
+    (lambda: SensorModel(angle_noise_rad=-1.0), 'angle_noise_rad'),
+    (lambda: DriveModel(lag_s='a'), 'lag_s'),
 ])
-def test_plant_config_gaps(kwargs, field):
-    try:
-        GantryPlant(PlantConfig(**kwargs))
-    except ParameterError as err:
-        assert field in str(err)
-    else:
-        raise AssertionError(f'{field} accepted: {kwargs}')
+def test_plant_sensor_and_drive_values_are_validated(build, field):
+    with pytest.raises(ParameterError, match=field):
+        build()
+
+
+def test_cable_profile_before_time_zero_is_the_initial_length():
+    profile = CableProfile(10.0, (HoistMove(1.0, 5.0, 1.0),))
+    assert profile.at(-1.0) == (10.0, 0.0)

@@ -15,7 +15,7 @@
 
 import pathlib
 
-from antisway_ros.docs_tables import all_tables
+from antisway_ros.docs_tables import all_tables, parameter_files
 
 README = (pathlib.Path(__file__).resolve().parents[1] / 'README.md').read_text()
 
@@ -34,6 +34,13 @@ def test_ci_runs_the_readme_test_command():
     commands = [line.strip() for line in ci.splitlines()
                 if line.strip() and not line.lstrip().startswith(('#', 'set ', 'cd '))]
     assert commands == ['make test']
+
+
+def test_parameter_files_hold_every_parameter_with_its_default():
+    root = pathlib.Path(__file__).resolve().parents[1]
+    for path, text in parameter_files().items():
+        assert (root / path).read_text() == text, f'{path} is stale: run ' \
+            'python -m antisway_ros.docs_tables --write-params'
 
 
 def test_readme_holds_every_generated_table():

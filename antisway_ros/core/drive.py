@@ -29,9 +29,19 @@ from dataclasses import dataclass
 import math
 from typing import List, Tuple
 
-from .errors import ParameterError
+from .params import check_value, ParamSpec
 
-__all__ = ['DriveModel', 'ramp_pieces', 'hold', 'hold_deficit', 'hold_response']
+__all__ = ['DRIVE_PARAMETERS', 'DriveModel', 'ramp_pieces', 'hold', 'hold_deficit',
+           'hold_response']
+
+
+DRIVE_PARAMETERS = (
+    ParamSpec('lag_s', 0.05, 'Speed-loop time constant', 's', 0.0, 2.0),
+    ParamSpec('accel_limit_mps2', 3.0, 'Ramp-generator acceleration limit (.inf = ideal)',
+              'm/s^2', 0.0, 1.0e6, low_open=True, allow_inf=True),
+    ParamSpec('velocity_limit_mps', 5.0, 'Largest speed the drive accepts', 'm/s', 0.0, 100.0,
+              low_open=True, allow_inf=True),
+)
 
 
 @dataclass(frozen=True)
@@ -52,18 +62,12 @@ class DriveModel:
 
     lag_s: float = 0.05
     accel_limit_mps2: float = 3.0
-    velocity_limit_mps: float = math.inf
+    velocity_limit_mps: float = 5.0
 
     def __post_init__(self):
-        if not (math.isfinite(self.lag_s) and self.lag_s >= 0.0):
-            raise ParameterError(f'drive lag_s must be finite and >= 0 s, got {self.lag_s!r}')
-        a = self.accel_limit_mps2
-        if math.isnan(a) or a <= 0.0:
-            raise ParameterError(
-                f'drive accel_limit_mps2 must be > 0 m/s^2 (inf = ideal), got {a!r}')
-        vl = self.velocity_limit_mps
-        if math.isnan(vl) or vl <= 0.0:
-            raise ParameterError(f'drive velocity_limit_mps must be > 0 m/s, got {vl!r}')
+        for spec in DRIVE_PARAMETERS:
+            object.__setattr__(self, spec.name, check_value(spec, getattr(self, spec.name),
+                                                            where='drive.'))
 
     @property
     def ideal(self) -> bool:

@@ -61,6 +61,8 @@ class ParamSpec:
             return 'one of ' + ', '.join(repr(c) for c in self.choices)
         if self.kind is bool:
             return 'true or false'
+        if self.kind is str:
+            return 'any text'
         lo = '-inf' if self.low is None else f'{self.low:g}'
         hi = 'inf' if self.high is None else f'{self.high:g}'
         bracket = '(' if self.low_open else '['

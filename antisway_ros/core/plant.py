@@ -30,9 +30,42 @@ import numpy as np
 from .drive import DriveModel, ramp_pieces
 from .errors import ParameterError
 from .model import G_STANDARD, load_position, load_velocity, sway_dynamics
+from .params import check_value, ParamSpec
 
-__all__ = ['HoistMove', 'Gust', 'SensorModel', 'PlantConfig', 'PlantState',
-           'Measurements', 'CableProfile', 'GantryPlant']
+__all__ = ['PLANT_PARAMETERS', 'SENSOR_PARAMETERS', 'HoistMove', 'Gust', 'SensorModel',
+           'PlantConfig', 'PlantState', 'Measurements', 'CableProfile', 'GantryPlant']
+
+
+PLANT_PARAMETERS = (
+    ParamSpec('trolley_position_m', 0.0, 'Initial trolley position', 'm', -1.0e4, 1.0e4),
+    ParamSpec('trolley_velocity_mps', 0.0, 'Initial trolley velocity', 'm/s', -10.0, 10.0),
+    ParamSpec('cable_length_m', 10.0, 'Initial cable length', 'm', 0.0, 1000.0, low_open=True),
+    ParamSpec('sway_angle_rad', 0.0, 'Initial sway angle (+ = load toward +x)', 'rad',
+              -1.5, 1.5),
+    ParamSpec('sway_rate_radps', 0.0, 'Initial sway rate', 'rad/s', -10.0, 10.0),
+    ParamSpec('g_mps2', 9.80665, 'Gravity', 'm/s^2', 0.0, 30.0, low_open=True),
+    ParamSpec('load_mass_kg', 1000.0, 'Load mass (for gust forces)', 'kg', 0.0, 1.0e6,
+              low_open=True),
+    ParamSpec('integration_step_s', 0.002, 'RK4 step of the plant', 's', 0.0, 0.05,
+              low_open=True),
+)
+SENSOR_PARAMETERS = (
+    ParamSpec('rate_hz', 100.0, 'Sampling (and control) rate', 'Hz', 1.0, 10000.0),
+    ParamSpec('angle_noise_rad', 0.0005, 'Angle sensor noise (std)', 'rad', 0.0, 1.0),
+    ParamSpec('angle_bias_rad', 0.0, 'Angle sensor bias', 'rad', -1.0, 1.0),
+    ParamSpec('velocity_noise_mps', 0.002, 'Velocity sensor noise (std)', 'm/s', 0.0, 10.0),
+    ParamSpec('position_noise_m', 0.0005, 'Position sensor noise (std)', 'm', 0.0, 10.0),
+    ParamSpec('cable_length_noise_m', 0.005, 'Cable-length sensor noise (std)', 'm', 0.0, 10.0),
+    ParamSpec('cable_length_scale_error', 0.0, 'Relative error of the cable-length reading '
+              '(0.2 = reads 20 % long)', '', -0.9, 10.0),
+)
+
+
+def _validate(obj, specs, where: str) -> None:
+    """Check every field of a frozen dataclass against its table, coercing the type."""
+    for spec in specs:
+        object.__setattr__(obj, spec.name, check_value(spec, getattr(obj, spec.name),
+                                                       where=where))
 
 
 @dataclass(frozen=True)
@@ -94,6 +127,9 @@ class SensorModel:
     cable_length_noise_m: float = 0.005
     cable_length_scale_error: float = 0.0
 
+    def __post_init__(self):
+        _validate(self, SENSOR_PARAMETERS, 'sensors.')
+
 
 @dataclass(frozen=True)
 class PlantConfig:
@@ -115,6 +151,13 @@ class PlantConfig:
     hoist: Tuple[HoistMove, ...] = ()
     gusts: Tuple[Gust, ...] = ()
     integration_step_s: float = 0.002
+
+    def __post_init__(self):
+        _validate(self, PLANT_PARAMETERS, '')
+        if abs(self.trolley_velocity_mps) > self.drive.velocity_limit_mps:
+            raise ParameterError(
+                f'trolley_velocity_mps = {self.trolley_velocity_mps:g} m/s exceeds the drive '
+                f'velocity limit {self.drive.velocity_limit_mps:g} m/s')
 
 
 class CableProfile:
@@ -153,6 +196,8 @@ class CableProfile:
     def at(self, t: float) -> Tuple[float, float]:
         """Return (L m, dL/dt m/s) at time t (right-continuous rate)."""
         k = self.knots
+        if t < 0.0:
+            return k[0][1], 0.0
         for (t0, l0), (t1, l1) in zip(k, k[1:]):
             if t0 <= t < t1:
                 rate = (l1 - l0) / (t1 - t0)
@@ -206,12 +251,6 @@ class GantryPlant:
                     and math.isfinite(g.duration_s) and g.duration_s >= 0):
                 raise ParameterError(f'gusts[{i}] needs finite start_s, force_n and '
                                      f'duration_s >= 0, got {g!r}')
-        if not (config.load_mass_kg > 0 and math.isfinite(config.load_mass_kg)):
-            raise ParameterError(f'load_mass_kg must be finite and > 0 kg, '
-                                 f'got {config.load_mass_kg!r}')
-        if not (0 < config.integration_step_s <= 0.05):
-            raise ParameterError('integration_step_s must be in (0, 0.05] s, '
-                                 f'got {config.integration_step_s!r}')
         self._events = sorted(set(self.cable.breakpoints() + [
             t for g in config.gusts for t in (g.start_s, g.start_s + g.duration_s)]))
         self._rng = np.random.default_rng(seed)

@@ -45,43 +45,14 @@ from typing import Any, Mapping, Tuple
 import yaml
 
 from .config import ControllerConfig
-from .drive import DriveModel
+from .drive import DRIVE_PARAMETERS, DriveModel
 from .errors import ParameterError, ScenarioError
 from .params import check_mapping, ParamSpec
-from .plant import Gust, HoistMove, PlantConfig, SensorModel
+from .plant import (CableProfile, Gust, HoistMove, PLANT_PARAMETERS, PlantConfig,
+                    SENSOR_PARAMETERS, SensorModel)
 
 __all__ = ['Scenario', 'PLANT_PARAMETERS', 'DRIVE_PARAMETERS', 'SENSOR_PARAMETERS']
 
-PLANT_PARAMETERS = (
-    ParamSpec('trolley_position_m', 0.0, 'Initial trolley position', 'm', -1.0e4, 1.0e4),
-    ParamSpec('trolley_velocity_mps', 0.0, 'Initial trolley velocity', 'm/s', -10.0, 10.0),
-    ParamSpec('cable_length_m', 10.0, 'Initial cable length', 'm', 0.0, 1000.0, low_open=True),
-    ParamSpec('sway_angle_rad', 0.0, 'Initial sway angle (+ = load toward +x)', 'rad',
-              -1.5, 1.5),
-    ParamSpec('sway_rate_radps', 0.0, 'Initial sway rate', 'rad/s', -10.0, 10.0),
-    ParamSpec('g_mps2', 9.80665, 'Gravity', 'm/s^2', 0.0, 30.0, low_open=True),
-    ParamSpec('load_mass_kg', 1000.0, 'Load mass (for gust forces)', 'kg', 0.0, 1.0e6,
-              low_open=True),
-    ParamSpec('integration_step_s', 0.002, 'RK4 step of the plant', 's', 0.0, 0.05,
-              low_open=True),
-)
-DRIVE_PARAMETERS = (
-    ParamSpec('lag_s', 0.05, 'Speed-loop time constant', 's', 0.0, 2.0),
-    ParamSpec('accel_limit_mps2', 3.0, 'Ramp-generator acceleration limit (.inf = ideal)',
-              'm/s^2', 0.0, 1.0e6, low_open=True, allow_inf=True),
-    ParamSpec('velocity_limit_mps', 5.0, 'Largest speed the drive accepts', 'm/s', 0.0, 100.0,
-              low_open=True),
-)
-SENSOR_PARAMETERS = (
-    ParamSpec('rate_hz', 100.0, 'Sampling (and control) rate', 'Hz', 1.0, 10000.0),
-    ParamSpec('angle_noise_rad', 0.0005, 'Angle sensor noise (std)', 'rad', 0.0, 1.0),
-    ParamSpec('angle_bias_rad', 0.0, 'Angle sensor bias', 'rad', -1.0, 1.0),
-    ParamSpec('velocity_noise_mps', 0.002, 'Velocity sensor noise (std)', 'm/s', 0.0, 10.0),
-    ParamSpec('position_noise_m', 0.0005, 'Position sensor noise (std)', 'm', 0.0, 10.0),
-    ParamSpec('cable_length_noise_m', 0.005, 'Cable-length sensor noise (std)', 'm', 0.0, 10.0),
-    ParamSpec('cable_length_scale_error', 0.0, 'Relative error of the cable-length reading '
-              '(0.2 = reads 20 % long)', '', -0.9, 10.0),
-)
 _HOIST = (ParamSpec('start_s', 0.0, 'Hoisting starts', 's', 0.0, 1.0e5),
           ParamSpec('to_m', 10.0, 'Cable length to reach', 'm', 0.0, 1000.0, low_open=True),
           ParamSpec('speed_mps', 0.5, 'Hoisting speed', 'm/s', 0.0, 100.0, low_open=True))
@@ -199,9 +170,7 @@ def _plant(value: Any) -> PlantConfig:
     fields = _checked(PLANT_PARAMETERS, plant, 'plant.')
     config = PlantConfig(drive=DriveModel(**drive), sensors=SensorModel(**sensors),
                          hoist=tuple(hoist), gusts=tuple(gusts), **fields)
-    # The hoisting profile is checked for overlaps when it is built.
-    from .plant import CableProfile
-    CableProfile(config.cable_length_m, config.hoist)
+    CableProfile(config.cable_length_m, config.hoist)  # overlapping hoisting moves
     return config
 
 
