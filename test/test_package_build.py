@@ -111,9 +111,12 @@ def test_ament_index_resolves_package(install_base, package_prefix):
 def test_share_holds_package_xml_and_config(package_prefix):
     share = package_prefix / 'share' / PACKAGE
     assert filecmp.cmp(share / 'package.xml', REPO_ROOT / 'package.xml', shallow=False)
-    source_configs = sorted(path.name for path in (REPO_ROOT / 'config').glob('*.yaml'))
-    installed_configs = sorted(path.name for path in (share / 'config').glob('*.yaml'))
+    source_configs = sorted(str(path.relative_to(REPO_ROOT / 'config'))
+                            for path in (REPO_ROOT / 'config').glob('**/*.yaml'))
+    installed_configs = sorted(str(path.relative_to(share / 'config'))
+                               for path in (share / 'config').glob('**/*.yaml'))
     assert installed_configs == source_configs
+    assert any(name.startswith('scenarios/') for name in source_configs)
     for name in source_configs:
         assert filecmp.cmp(
             share / 'config' / name, REPO_ROOT / 'config' / name, shallow=False), name
