@@ -19,6 +19,7 @@ ranges and descriptions).
 """
 
 from dataclasses import asdict, dataclass, replace
+import math
 from typing import Any, Mapping
 
 from .errors import ParameterError
@@ -110,6 +111,23 @@ class ControllerConfig:
     def replaced(self, **changes) -> 'ControllerConfig':
         """Return a validated copy with some parameters changed."""
         return replace(self, **changes)
+
+    def checked_target(self, position_m) -> float:
+        """
+        Return a target position (m) as float, or raise ParameterError with the reason.
+
+        A target must be a finite number within [rail_min_m, rail_max_m].
+        """
+        try:
+            x = float(position_m)
+        except (TypeError, ValueError):
+            raise ParameterError(f'target position must be a number, got {position_m!r}') from None
+        if not math.isfinite(x):
+            raise ParameterError(f'target position must be finite, got {position_m!r}')
+        if not self.rail_min_m <= x <= self.rail_max_m:
+            raise ParameterError(f'target position {x:g} m is outside the rail limits '
+                                 f'[{self.rail_min_m:g}, {self.rail_max_m:g}] m')
+        return x
 
     def as_dict(self) -> dict:
         """Return the parameters as a plain dict."""

@@ -214,17 +214,7 @@ class AntiSwayController:
         A target may arrive while moving: ahead of the braking point the move goes on to
         it, otherwise the load is braked to rest first and then moved to it.
         """
-        try:
-            x = float(position_m)
-        except (TypeError, ValueError):
-            raise ParameterError(f'target position must be a number, got {position_m!r}') from None
-        cfg = self._config
-        if not math.isfinite(x):
-            raise ParameterError(f'target position must be finite, got {position_m!r}')
-        if not cfg.rail_min_m <= x <= cfg.rail_max_m:
-            raise ParameterError(f'target position {x:g} m is outside the rail limits '
-                                 f'[{cfg.rail_min_m:g}, {cfg.rail_max_m:g}] m')
-        self._pending_target = x
+        self._pending_target = self._config.checked_target(position_m)
 
     def stop(self) -> None:
         """Cancel the target: brake to rest (or stay at rest) and go idle."""

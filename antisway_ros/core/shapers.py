@@ -197,17 +197,7 @@ class _OpenLoopShaper:
 
         Raises ParameterError if it is non-finite or outside [rail_min_m, rail_max_m].
         """
-        try:
-            x = float(position_m)
-        except (TypeError, ValueError):
-            raise ParameterError(f'target position must be a number, got {position_m!r}') from None
-        cfg = self.config
-        if not math.isfinite(x):
-            raise ParameterError(f'target position must be finite, got {position_m!r}')
-        if not cfg.rail_min_m <= x <= cfg.rail_max_m:
-            raise ParameterError(f'target position {x:g} m is outside the rail limits '
-                                 f'[{cfg.rail_min_m:g}, {cfg.rail_max_m:g}] m')
-        self._pending = x
+        self._pending = self.config.checked_target(position_m)
 
     def _usable(self, m: Measurements) -> bool:
         try:
