@@ -66,9 +66,27 @@ __all__ = ['Mode', 'ControlOutput', 'STATE_FIELDS', 'AntiSwayController', 'Measu
 #: Cruise time, tau0, kept between start and braking of a short move: room for the
 #: braking point to absorb the drive's lag.
 SHORT_MOVE_CRUISE = 0.3
+#: Distance to the target, in v_level tau0, beyond which braking cannot be due yet (the
+#: braking travel is about 1.2 there, twice that with the worst sway).
+BRAKING_HORIZON = 4.0
 #: Largest residual (phase-plane radius) a last switch may leave; a worse one means the
 #: phase point missed its last arc, and the manoeuvre goes round once more instead.
 FINAL_SWITCH_RADIUS = 0.25
+
+
+def nominal_braking_travel(accel: float, lag: float) -> float:
+    """
+    Return the travel (v_level tau0) of braking from cruise without sway.
+
+    ``accel`` and ``lag`` are the drive's in phase-plane units; with an ideal drive this
+    is THEORY.md's acos(1/4) - acos(7/8) = 0.8128.
+    """
+    drive = DrivePhase(accel, lag)
+    cruise = drive.state(1.0, 0.0, 1.0, 1.0, 1.0)
+    plan = drive.two_switch_plan(drive.switch(cruise, -1.0), 1.0, 0.0)
+    if plan is None:
+        return math.acos(0.25) - math.acos(0.875)
+    return drive.travel(cruise, (-1.0, 1.0), plan, 0.0)
 
 
 class Mode(str, enum.Enum):
@@ -139,7 +157,9 @@ class _Move:
     target_m: float
     direction: float          # +1 toward +x, -1 toward -x
     level_mps: float
-    plan: Optional[Tuple[float, float]] = None   # warm start of the two-switch plan
+    plan: Optional[Tuple[float, float]] = None        # warm start of the phase's plan
+    brake_plan: Optional[Tuple[float, float]] = None  # warm start of braking-from-now
+    nominal: Optional[Tuple[float, float]] = None     # (cable m, nominal braking travel)
     stop_only: bool = False                      # brake to rest now (new target behind)
 
 
@@ -536,30 +556,35 @@ class AntiSwayController:
     def _stopping_position(self, move: _Move, st: PhaseState, drive: DrivePhase,
                            tau0: float) -> float:
         """Trolley position, m, where braking begun now would end."""
-        travel = self._braking_travel(st, drive) * move.level_mps * tau0
+        travel = self._braking_travel(move, st, drive) * move.level_mps * tau0
         return self._position + move.direction * travel
 
-    def _braking_travel(self, st: PhaseState, drive: DrivePhase) -> float:
+    def _braking_travel(self, move: _Move, st: PhaseState, drive: DrivePhase) -> float:
         """Travel (v_level tau0) of braking begun now from this state."""
         if not self._config.drive_compensation:
             # The paper: braking distance computed in advance, no sway assumed.
-            ideal = DrivePhase(math.inf, 0.0)
-            st = ideal.state(1.0, 0.0, 1.0, 1.0, 1.0)
-            drive = ideal
-        brake = drive.switch(st, -1.0)
-        plan = drive.two_switch_plan(brake, 1.0, 0.0)
+            return nominal_braking_travel(math.inf, 0.0)
+        plan = drive.two_switch_plan(drive.switch(st, -1.0), 1.0, 0.0, guess=move.brake_plan)
+        move.brake_plan = plan  # it drifts slowly in cruise: the next sample's warm start
         if plan is None:
-            ideal = DrivePhase(math.inf, 0.0)
-            nominal = ideal.switch(ideal.state(1.0, 0.0, 1.0, 1.0, 1.0), -1.0)
-            return ideal.travel(nominal, (-1.0, 1.0), ideal.two_switch_plan(nominal, 1.0, 0.0))
+            return nominal_braking_travel(drive.accel, drive.lag)
         return drive.travel(st, (-1.0, 1.0), plan, 0.0)
 
     def _braking_point(self, move: _Move, st: PhaseState, drive: DrivePhase,
                        tau0: float) -> float:
         if self._mode not in (Mode.START, Mode.CRUISE) or math.isnan(move.target_m):
             return math.nan
-        travel = self._braking_travel(st, drive) * move.level_mps * tau0
-        return move.target_m - move.direction * travel
+        unit = move.level_mps * tau0
+        if abs(move.target_m - self._position) > BRAKING_HORIZON * unit:
+            # Far from the target the braking point is only reported: the nominal one
+            # (from cruise without sway) will do, refreshed as the cable length changes.
+            length = self._cable.length
+            if move.nominal is None or abs(move.nominal[0] - length) > 0.005 * length:
+                move.nominal = (length, nominal_braking_travel(drive.accel, drive.lag))
+            travel = move.nominal[1]
+        else:
+            travel = self._braking_travel(move, st, drive)
+        return move.target_m - move.direction * travel * unit
 
     def _relay(self, mode: str, st: PhaseState, drive: DrivePhase, step: float) -> float:
         """Apply the paper's comparator to the decision point, read half a sample ahead."""

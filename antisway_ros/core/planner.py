@@ -220,10 +220,10 @@ class DrivePhase:
     def _grid_guess(self, s: PhaseState, second: float, final: float) -> Tuple[float, float]:
         """Return the best point of a coarse grid over tau1 in [0, 2 pi), tau2 in [0, pi]."""
         best = None
-        for i in range(16):
-            t1 = TWO_PI * i / 16
-            for k in range(1, 9):
-                t2 = math.pi * k / 8
+        for i in range(12):
+            t1 = TWO_PI * i / 12
+            for k in range(1, 7):
+                t2 = math.pi * k / 6
                 r = abs(self.run(s, (s.level, second), (t1, t2), final).zc)
                 if best is None or r < best[0]:
                     best = (r, t1, t2)
