@@ -260,7 +260,10 @@ class AntiSwayController:
         if self._t_prev is not None and not t > self._t_prev:
             return self._last_output  # no time has passed: nothing new to decide
         dt = math.nan if self._t_prev is None else t - self._t_prev
-        gap = not (dt <= max(cfg.max_missing_s, 0.05))  # NaN (first sample) counts as a gap
+        # A step longer than the bridging time (and than a few sample periods, for slow
+        # sample rates) cannot be predicted across; NaN (the first sample) counts too.
+        longest = max(cfg.max_missing_s, 0.05, 2.5 * (self._period if self._period > 0 else 0))
+        gap = not (dt <= longest)
         vel_pred, v_mean = self._velocity, self._velocity
         if not gap:
             self._period = dt if math.isnan(self._period) else 0.9 * self._period + 0.1 * dt
