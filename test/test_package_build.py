@@ -25,12 +25,17 @@ build produced.
 import ast
 import configparser
 import filecmp
+import json
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
+import rclpy
+from rclpy.context import Context
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = 'antisway_ros'
@@ -150,3 +155,50 @@ def test_executable_starts_with_help(install_base, package_prefix, name):
         f'`ros2 run {PACKAGE} {name} --help` ({CONSOLE_SCRIPTS[name]}) exited '
         f'{result.returncode}:\n{tail(result.stderr)}')
     assert result.stdout.strip(), f'{name} --help printed no usage'
+
+
+def node_names_seen(names, limit_s=30.0):
+    """Wait (bounded) until every node name is in the ROS graph; return those seen."""
+    context = Context()
+    rclpy.init(context=context)
+    watcher = rclpy.create_node('package_build_watcher', context=context)
+    try:
+        deadline = time.monotonic() + limit_s
+        seen = set()
+        while time.monotonic() < deadline and not set(names) <= seen:
+            seen = set(watcher.get_node_names())
+            time.sleep(0.2)  # polling the graph, not waiting for a result
+        return set(names) & seen
+    finally:
+        watcher.destroy_node()
+        context.try_shutdown()
+
+
+@pytest.mark.parametrize('name,node,args', [
+    ('controller', 'antisway_controller', []),
+    ('sim_gantry', 'sim_gantry', []),
+    ('record', 'antisway_recorder', ['--ros-args', '-p', 'output_dir:={tmp}']),
+])
+def test_installed_node_runs_and_stops_cleanly_on_ctrl_c(install_base, package_prefix,
+                                                         tmp_path, name, node, args):
+    executable = package_prefix / 'lib' / PACKAGE / name
+    script = '. "$0/setup.sh" && exec "$@"'
+    args = [a.replace('{tmp}', str(tmp_path)) for a in args]
+    proc = subprocess.Popen(['bash', '-c', script, str(install_base), str(executable), *args],
+                            cwd=install_base.parent, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+    try:
+        assert node_names_seen([node]) == {node}, f'{name} did not come up'
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, tail(err)
+    assert 'Traceback' not in err, tail(err)
+
+
+def test_installed_simulate_runs_an_installed_scenario(install_base, package_prefix):
+    scenario = package_prefix / 'share' / PACKAGE / 'config' / 'scenarios' / 'short_move_1m.yaml'
+    result = run_sourced(install_base, str(package_prefix / 'lib' / PACKAGE / 'simulate'),
+                         '--scenario', str(scenario), '--json', timeout_s=120)
+    assert result.returncode == 0, tail(result.stderr)
+    assert json.loads(result.stdout)['metrics']['settled'] is True
