@@ -81,8 +81,8 @@ from ..bag.reader import read_bag, RecordedBag, run_series, RUN_TOPICS
 from ..core.config import CONTROLLER_PARAMETERS
 from ..core.errors import AntiswayError, BagError
 from ..core.law import Mode, STATE_FIELDS
-from ..core.metrics import compute_metrics, Metrics, RunSeries
-from ..core.params import check_value, ParamSpec
+from ..core.metrics import compute_metrics, Metrics, POSITION_TOLERANCE, RunSeries, SWAY_TOLERANCE
+from ..core.params import check_value
 from ..core.scenario import PLANT_PARAMETERS, Scenario
 from ..interfaces import CONTROLLER_STATE, TRUE_STATE, VELOCITY_COMMAND
 from ..plots import plot_phase_plane, plot_time_series
@@ -99,11 +99,6 @@ TIME_SERIES_PNG = 'time_series.png'
 _MODE_NAMES = tuple(mode.value for mode in Mode)
 _V_MAX = next(spec for spec in CONTROLLER_PARAMETERS if spec.name == 'v_max_mps')
 _G = next(spec for spec in PLANT_PARAMETERS if spec.name == 'g_mps2')
-# As the scenario files' tolerances (antisway_ros.core.scenario).
-_POSITION_TOLERANCE = ParamSpec('position_tolerance_m', 0.01, 'Settled: trolley within this '
-                                'of the target', 'm', 0.0, 10.0, low_open=True)
-_SWAY_TOLERANCE = ParamSpec('sway_tolerance_m', 0.02, 'Settled: sway amplitude below this',
-                            'm', 0.0, 10.0, low_open=True)
 
 
 def pair_with_samples(stamps_ns: np.ndarray, log_times_ns: np.ndarray) -> Tuple[np.ndarray, str]:
@@ -240,8 +235,8 @@ class BagAnalysis:
 
 
 def analyze_bag(path, *, v_max_mps: float = _V_MAX.default, g_mps2: float = _G.default,
-                position_tolerance_m: float = _POSITION_TOLERANCE.default,
-                sway_tolerance_m: float = _SWAY_TOLERANCE.default) -> BagAnalysis:
+                position_tolerance_m: float = POSITION_TOLERANCE.default,
+                sway_tolerance_m: float = SWAY_TOLERANCE.default) -> BagAnalysis:
     """
     Read the bag folder ``path`` and compute its run metrics.
 
@@ -323,16 +318,16 @@ def _single_report(analysis: BagAnalysis) -> str:
 def _settings(args) -> dict:
     """Vmax, g and tolerances from the options over the scenario over the defaults."""
     values = {'v_max_mps': _V_MAX.default, 'g_mps2': _G.default,
-              'position_tolerance_m': _POSITION_TOLERANCE.default,
-              'sway_tolerance_m': _SWAY_TOLERANCE.default}
+              'position_tolerance_m': POSITION_TOLERANCE.default,
+              'sway_tolerance_m': SWAY_TOLERANCE.default}
     if args.scenario is not None:
         scenario = Scenario.load(args.scenario)
         values.update(v_max_mps=scenario.controller.v_max_mps, g_mps2=scenario.plant.g_mps2,
                       position_tolerance_m=scenario.position_tolerance_m,
                       sway_tolerance_m=scenario.sway_tolerance_m)
     for spec, given in ((_V_MAX, args.v_max), (_G, args.gravity),
-                        (_POSITION_TOLERANCE, args.position_tolerance),
-                        (_SWAY_TOLERANCE, args.sway_tolerance)):
+                        (POSITION_TOLERANCE, args.position_tolerance),
+                        (SWAY_TOLERANCE, args.sway_tolerance)):
         if given is not None:
             values[spec.name] = check_value(spec, given)
     return values
@@ -364,10 +359,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         help=f'gravity, m/s^2 (default {_G.default:g})')
     parser.add_argument('--position-tolerance', type=float, metavar='M',
                         help='settled: trolley within this of the target, m (default '
-                        f'{_POSITION_TOLERANCE.default:g})')
+                        f'{POSITION_TOLERANCE.default:g})')
     parser.add_argument('--sway-tolerance', type=float, metavar='M',
                         help='settled: sway amplitude below this, m (default '
-                        f'{_SWAY_TOLERANCE.default:g})')
+                        f'{SWAY_TOLERANCE.default:g})')
     args = parser.parse_args(argv)
     try:
         settings = _settings(args)

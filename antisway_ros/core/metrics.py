@@ -38,9 +38,17 @@ from typing import Dict, Sequence
 
 import numpy as np
 
-__all__ = ['RunSeries', 'Metrics', 'compute_metrics', 'sway_amplitude',
+from .params import ParamSpec
+
+__all__ = ['RunSeries', 'Metrics', 'compute_metrics', 'sway_amplitude', 'POSITION_TOLERANCE',
+           'SWAY_TOLERANCE',
            'THREE_PHASE_EXTRA', 'HALF_MOVE_TRAVEL']
 
+#: The settling tolerances that define transfer_time_s (scenario files: ``tolerances``).
+POSITION_TOLERANCE = ParamSpec('position_tolerance_m', 0.01, 'Settled: trolley within this of '
+                               'the target', 'm', 0.0, 10.0, low_open=True)
+SWAY_TOLERANCE = ParamSpec('sway_tolerance_m', 0.02, 'Settled: sway amplitude below this', 'm',
+                           0.0, 10.0, low_open=True)
 #: Extra time of the 3-phase motion over D/Vmax, in tau0 (THEORY.md Sec. 4):
 #: 2 (acos(1/4) + acos(7/8) - (acos(1/4) - acos(7/8))) = 4 acos(7/8).
 THREE_PHASE_EXTRA = 4.0 * math.acos(7.0 / 8.0)
@@ -129,8 +137,9 @@ def _mode_time(series: RunSeries, name: str) -> float:
     return float(np.sum(dt[series.mode == name]))
 
 
-def compute_metrics(series: RunSeries, position_tolerance_m: float = 0.01,
-                    sway_tolerance_m: float = 0.02) -> Metrics:
+def compute_metrics(series: RunSeries,
+                    position_tolerance_m: float = POSITION_TOLERANCE.default,
+                    sway_tolerance_m: float = SWAY_TOLERANCE.default) -> Metrics:
     """Compute the metrics of a run (see the module docstring)."""
     t = np.asarray(series.t, dtype=float)
     has_target = np.isfinite(series.target_position_m)

@@ -28,6 +28,7 @@ Fields (every one optional except where noted; units in the names)::
       sensors: {rate_hz: 100, angle_noise_rad: 0.0005}   # SENSOR_PARAMETERS
       hoist: [{start_s: 3.0, to_m: 4.0, speed_mps: 0.5}] # cable-length profile
       gusts: [{start_s: 12.0, duration_s: 2.0, force_n: 800.0}]
+      dropouts: [{start_s: 6.0, duration_s: 0.5}]        # angle sensor silent
     controller: {v_max_mps: 1.0}       # CONTROLLER_PARAMETERS overrides
     tolerances: {position_m: 0.01, sway_m: 0.02}         # for transfer_time_s
 
@@ -37,7 +38,7 @@ configured for the drive it runs on.  A malformed file raises ScenarioError nami
 field and the allowed range.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 import os
 from typing import Any, Mapping, Tuple
@@ -47,8 +48,9 @@ import yaml
 from .config import ControllerConfig
 from .drive import DRIVE_PARAMETERS, DriveModel
 from .errors import ParameterError, ScenarioError
+from .metrics import POSITION_TOLERANCE, SWAY_TOLERANCE
 from .params import check_mapping, ParamSpec
-from .plant import (CableProfile, Gust, HoistMove, PLANT_PARAMETERS, PlantConfig,
+from .plant import (CableProfile, Dropout, Gust, HoistMove, PLANT_PARAMETERS, PlantConfig,
                     SENSOR_PARAMETERS, SensorModel)
 
 __all__ = ['Scenario', 'PLANT_PARAMETERS', 'DRIVE_PARAMETERS', 'SENSOR_PARAMETERS']
@@ -59,14 +61,15 @@ _HOIST = (ParamSpec('start_s', 0.0, 'Hoisting starts', 's', 0.0, 1.0e5),
 _GUST = (ParamSpec('start_s', 0.0, 'Gust starts', 's', 0.0, 1.0e5),
          ParamSpec('duration_s', 1.0, 'Gust duration', 's', 0.0, 1.0e5),
          ParamSpec('force_n', 0.0, 'Horizontal force on the load (+x)', 'N', -1.0e7, 1.0e7))
+_DROPOUT = (ParamSpec('start_s', 0.0, 'The angle sensor goes silent', 's', 0.0, 1.0e5),
+            ParamSpec('duration_s', 0.0, 'How long it delivers nothing', 's', 0.0, 1.0e5))
 _TARGET = (ParamSpec('time_s', 0.0, 'When the target is sent', 's', 0.0, 1.0e5),
            ParamSpec('position_m', 0.0, 'Target trolley position', 'm', -1.0e4, 1.0e4))
 _TOP = (ParamSpec('duration_s', 30.0, 'Simulated time', 's', 0.0, 1.0e5, low_open=True),
         ParamSpec('seed', 0, 'Noise seed', '', 0, 2 ** 31 - 1))
-_TOLERANCES = (ParamSpec('position_m', 0.01, 'Settled: trolley within this of the target',
-                         'm', 0.0, 10.0, low_open=True),
-               ParamSpec('sway_m', 0.02, 'Settled: sway amplitude below this', 'm', 0.0, 10.0,
-                         low_open=True))
+# The file's short names for the metrics' settling tolerances.
+_TOLERANCES = (replace(POSITION_TOLERANCE, name='position_m'),
+               replace(SWAY_TOLERANCE, name='sway_m'))
 _KEYS = ('name', 'description', 'duration_s', 'seed', 'targets', 'plant', 'controller',
          'tolerances')
 
@@ -167,9 +170,12 @@ def _plant(value: Any) -> PlantConfig:
                        'plant.sensors.')
     hoist = [HoistMove(**h) for h in _items(plant.pop('hoist', None), 'plant.hoist', _HOIST)]
     gusts = [Gust(**g) for g in _items(plant.pop('gusts', None), 'plant.gusts', _GUST)]
+    dropouts = [Dropout(**d) for d in _items(plant.pop('dropouts', None), 'plant.dropouts',
+                                             _DROPOUT)]
     fields = _checked(PLANT_PARAMETERS, plant, 'plant.')
     config = PlantConfig(drive=DriveModel(**drive), sensors=SensorModel(**sensors),
-                         hoist=tuple(hoist), gusts=tuple(gusts), **fields)
+                         hoist=tuple(hoist), gusts=tuple(gusts), dropouts=tuple(dropouts),
+                         **fields)
     CableProfile(config.cable_length_m, config.hoist)  # overlapping hoisting moves
     return config
 
