@@ -1,0 +1,237 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The methods compared, and the reference move run with each on the nonlinear simulator.
+
+Every method is a controller object with ``set_target`` / ``step`` run by
+:func:`antisway_ros.core.simulator.run_scenario` on the same scenario, seed and plant:
+
+* no anti-sway (:class:`~antisway_ros.core.shapers.VelocityStep`), the open-loop ZV and
+  ZVD input shapers, tuned to the cable length measured at the start;
+* the paper's law as published (``drive_compensation: false``), exact and
+  piecewise-linear lines;
+* this project's law (drive compensation on, the default), exact and piecewise-linear.
+"""
+
+from dataclasses import dataclass
+import math
+from pathlib import Path
+import time
+from typing import Callable, Dict, List
+
+import numpy as np
+
+from .common import finite_or_none
+from ..core.config import ControllerConfig
+from ..core.law import AntiSwayController
+from ..core.metrics import sway_amplitude
+from ..core.scenario import Scenario
+from ..core.shapers import VelocityStep, ZVDShaper, ZVShaper
+from ..core.simulator import run_scenario
+
+__all__ = ['Method', 'METHODS', 'METHOD_KEYS', 'LAW_KEYS', 'RecordingController', 'run_case',
+           'run_alternatives', 'plot_alternatives', 'sway_at_rest']
+
+
+@dataclass(frozen=True)
+class Method:
+    """One controller compared: key, label, plot style and how to build it."""
+
+    key: str
+    label: str
+    color: str
+    build: Callable[[ControllerConfig], object]
+    is_law: bool = False
+
+
+METHODS = (
+    Method('step', 'no anti-sway (velocity step)', 'tab:gray', VelocityStep),
+    Method('zv', 'ZV shaper', 'tab:olive', ZVShaper),
+    Method('zvd', 'ZVD shaper', 'tab:brown', ZVDShaper),
+    Method('paper_exact', "paper's law, exact lines", 'tab:purple',
+           lambda c: AntiSwayController(c.replaced(drive_compensation=False,
+                                                   switch_line='exact')), True),
+    Method('paper_pwl', "paper's law, piecewise-linear lines", 'tab:pink',
+           lambda c: AntiSwayController(c.replaced(drive_compensation=False,
+                                                   switch_line='piecewise_linear')), True),
+    Method('law_exact', 'this law, exact lines', 'tab:blue',
+           lambda c: AntiSwayController(c.replaced(drive_compensation=True,
+                                                   switch_line='exact')), True),
+    Method('law_pwl', 'this law, piecewise-linear lines', 'tab:green',
+           lambda c: AntiSwayController(c.replaced(drive_compensation=True,
+                                                   switch_line='piecewise_linear')), True),
+)
+METHOD_KEYS = tuple(m.key for m in METHODS)
+LAW_KEYS = tuple(m.key for m in METHODS if m.is_law)
+_BY_KEY: Dict[str, Method] = {m.key: m for m in METHODS}
+
+
+def method(key: str) -> Method:
+    """Return the method of a key."""
+    return _BY_KEY[key]
+
+
+class RecordingController:
+    """Pass-through to a controller that keeps every target and sample it was given."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.events: List[tuple] = []
+
+    def set_target(self, position_m: float, t: float) -> None:
+        """Record and forward a target (m) given at t (s)."""
+        self.events.append(('target', t, position_m))
+        self.inner.set_target(position_m, t)
+
+    def step(self, measurements, t: float):
+        """Record and forward one sample at t (s)."""
+        self.events.append(('step', t, measurements))
+        return self.inner.step(measurements, t)
+
+
+def sway_at_rest(series) -> float:
+    """
+    Return the largest sway amplitude, m, once the trolley is at rest for good (NaN: never).
+
+    At rest: command 0 and |V| <= 1 % of Vmax from that sample to the end of the run.
+    Unlike ``Metrics.residual_sway_m`` (from 1 s after the last stop command) this waits
+    for a slow drive to finish its stop, whose last part still damps the sway.
+    """
+    still = ((np.abs(series.trolley_velocity_mps) <= 0.01 * series.v_max_mps)
+             & (series.command_mps == 0.0))
+    moving = np.nonzero(~still)[0]
+    first = int(moving[-1]) + 1 if len(moving) else 0
+    if first >= len(series.t):
+        return math.nan
+    return float(np.max(sway_amplitude(series)[first:]))
+
+
+def run_case(job) -> dict:
+    """
+    Run one method on one scenario (worker process).
+
+    ``job`` is (scenario dict, scenario name, method key, options); options may hold
+    ``record`` (keep the law's inputs for the step-time replay) and ``series`` (return
+    the time series for plots).  Returns the metrics and the run's wall time.
+    """
+    data, name, key, options = job
+    scenario = Scenario.from_dict(data, default_name=name)
+    controller = method(key).build(scenario.controller)
+    recorder = RecordingController(controller) if options.get('record') else None
+    start = time.perf_counter()
+    record = run_scenario(scenario, recorder or controller)
+    wall = time.perf_counter() - start
+    out = {'method': key, 'metrics': record.metrics.as_dict(),
+           'rejected_commands': record.rejected_commands, 'wall_s': wall,
+           'simulated_s': scenario.duration_s,
+           'samples': int(len(record.series.t)),
+           'final_amplitude_m': float(sway_amplitude(record.series)[-1]),
+           'sway_at_rest_m': sway_at_rest(record.series)}
+    if recorder is not None:
+        out['events'] = recorder.events
+    if options.get('series'):
+        s = record.series
+        out['series'] = {
+            't': s.t, 'trolley_velocity_mps': s.trolley_velocity_mps,
+            'trolley_position_m': s.trolley_position_m,
+            'sway_m': s.cable_length_m * np.sin(s.sway_angle_rad),
+            'amplitude_m': sway_amplitude(s), 'mode': s.mode}
+    return out
+
+
+def _row(result: dict) -> dict:
+    m = result['metrics']
+    return {
+        'method': result['method'], 'label': method(result['method']).label,
+        'settled': bool(m['settled']),
+        'transfer_time_s': finite_or_none(m['transfer_time_s']),
+        'bound_s': finite_or_none(m['bound_s']),
+        'excess_over_bound_pct': finite_or_none(100.0 * m['excess_over_bound']),
+        'zv_time_s': finite_or_none(m['zv_time_s']),
+        'max_sway_m': finite_or_none(m['max_sway_m']),
+        'residual_sway_m': finite_or_none(m['residual_sway_m']),
+        'position_error_m': finite_or_none(m['position_error_m']),
+        'switch_count': int(m['switch_count']),
+        'final_amplitude_m': finite_or_none(result['final_amplitude_m']),
+        'sway_at_rest_m': finite_or_none(result['sway_at_rest_m']),
+        'start_phase_s': finite_or_none(m['start_phase_s']),
+        'braking_phase_s': finite_or_none(m['braking_phase_s']),
+        'wall_s': result['wall_s'],
+    }
+
+
+def run_alternatives(scenario_data: dict, scenario_name: str, pool) -> dict:
+    """
+    Run every method on the reference move; return the JSON section and the extras.
+
+    Returns (section, extras): extras holds the time series (for the plot) and the
+    recorded law inputs (for the step-time replay), which do not go into the JSON.
+    """
+    jobs = [(scenario_data, scenario_name, m.key, {'series': True, 'record': m.is_law})
+            for m in METHODS]
+    results = pool.run(run_case, jobs, cost=lambda j: 4.0 if method(j[2]).is_law else 1.0)
+    scenario = Scenario.from_dict(scenario_data, default_name=scenario_name)
+    plant = scenario.plant
+    tau0 = math.sqrt(plant.cable_length_m / plant.g_mps2)
+    section = {
+        'scenario': {
+            'name': scenario.name, 'description': scenario.description,
+            'distance_m': abs(scenario.targets[0][1] - plant.trolley_position_m),
+            'v_max_mps': scenario.controller.v_max_mps,
+            'cable_length_m': plant.cable_length_m, 'tau0_s': tau0,
+            'drive': {'lag_s': plant.drive.lag_s,
+                      'accel_limit_mps2': finite_or_none(plant.drive.accel_limit_mps2)},
+            'rate_hz': plant.sensors.rate_hz, 'angle_noise_rad': plant.sensors.angle_noise_rad,
+            'duration_s': scenario.duration_s, 'seed': scenario.seed,
+            'position_tolerance_m': scenario.position_tolerance_m,
+            'sway_tolerance_m': scenario.sway_tolerance_m,
+        },
+        'rows': [_row(r) for r in results],
+    }
+    extras = {'series': {r['method']: r['series'] for r in results},
+              'events': {r['method']: r['events'] for r in results if 'events' in r}}
+    return section, extras
+
+
+def plot_alternatives(section: dict, extras: dict, out_dir: Path) -> List[str]:
+    """Plot trolley velocity, sway and sway amplitude of every method on the reference move."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
+    for m in METHODS:
+        s = extras['series'].get(m.key)
+        if s is None:
+            continue
+        style = {'color': m.color, 'lw': 1.0, 'label': m.label}
+        axes[0].plot(s['t'], s['trolley_velocity_mps'], **style)
+        axes[1].plot(s['t'], 1000.0 * s['sway_m'], **style)
+        axes[2].semilogy(s['t'], np.maximum(1000.0 * s['amplitude_m'], 1e-1), **style)
+    sc = section['scenario']
+    axes[0].set_ylabel('trolley velocity (m/s)')
+    axes[1].set_ylabel('load sway L sin θ (mm)')
+    axes[2].set_ylabel('sway amplitude (mm)')
+    axes[2].axhline(50.0, color='k', ls=':', lw=1, label='50 mm')
+    axes[2].set_xlabel('time (s)')
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.legend(*axes[2].get_legend_handles_labels(), loc='lower center', ncol=4, fontsize=7)
+    axes[0].set_title(f"Reference move {sc['name']}: {sc['distance_m']:g} m at "
+                      f"{sc['v_max_mps']:g} m/s, {sc['cable_length_m']:g} m cable, drive "
+                      f"{1000 * sc['drive']['lag_s']:g} ms lag + "
+                      f"{sc['drive']['accel_limit_mps2']:g} m/s²", fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    name = 'alternatives_nominal.png'
+    fig.savefig(out_dir / name, dpi=80)
+    plt.close(fig)
+    return [name]
