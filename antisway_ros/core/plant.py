@@ -32,8 +32,9 @@ from .errors import ParameterError
 from .model import G_STANDARD, load_position, load_velocity, sway_dynamics
 from .params import check_value, ParamSpec
 
-__all__ = ['PLANT_PARAMETERS', 'SENSOR_PARAMETERS', 'HoistMove', 'Gust', 'SensorModel',
-           'PlantConfig', 'PlantState', 'Measurements', 'CableProfile', 'GantryPlant']
+__all__ = ['PLANT_PARAMETERS', 'SENSOR_PARAMETERS', 'HoistMove', 'Gust', 'Dropout',
+           'SensorModel', 'PlantConfig', 'PlantState', 'Measurements', 'CableProfile',
+           'GantryPlant']
 
 
 PLANT_PARAMETERS = (
@@ -59,6 +60,10 @@ SENSOR_PARAMETERS = (
     ParamSpec('cable_length_scale_error', 0.0, 'Relative error of the cable-length reading '
               '(0.2 = reads 20 % long)', '', -0.9, 10.0),
 )
+
+
+#: Tolerance, s, of the dropout edges against the plant's summed sample times.
+_EDGE_S = 1e-9
 
 
 def _validate(obj, specs, where: str) -> None:
@@ -111,6 +116,24 @@ class Gust:
 
 
 @dataclass(frozen=True)
+class Dropout:
+    """
+    The angle sensor delivers nothing from ``start_s`` for ``duration_s`` (s).
+
+    A sample at time t falls into the dropout when ``start_s <= t < start_s +
+    duration_s`` (to 1 ns, so that sample times summed from the period do not move a
+    sample across an edge); a zero duration drops nothing.
+    """
+
+    start_s: float
+    duration_s: float
+
+    def covers(self, t: float) -> bool:
+        """Return True if the sample at ``t`` (s) falls into the dropout."""
+        return self.start_s - _EDGE_S <= t < self.start_s + self.duration_s - _EDGE_S
+
+
+@dataclass(frozen=True)
 class SensorModel:
     """
     Sampling, noise and bias of the sensors.
@@ -136,7 +159,8 @@ class PlantConfig:
     """
     Everything the simulated gantry needs: initial state, drive, sensors, disturbances.
 
-    Units: m, s, rad, kg, N.
+    ``dropouts`` are spans in which the angle sensor delivers nothing (``measure``
+    returns NaN for the angle).  Units: m, s, rad, kg, N.
     """
 
     trolley_position_m: float = 0.0
@@ -150,10 +174,16 @@ class PlantConfig:
     sensors: SensorModel = field(default_factory=SensorModel)
     hoist: Tuple[HoistMove, ...] = ()
     gusts: Tuple[Gust, ...] = ()
+    dropouts: Tuple[Dropout, ...] = ()
     integration_step_s: float = 0.002
 
     def __post_init__(self):
         _validate(self, PLANT_PARAMETERS, '')
+        for i, d in enumerate(self.dropouts):
+            if not (math.isfinite(d.start_s) and math.isfinite(d.duration_s)
+                    and d.duration_s >= 0):
+                raise ParameterError(f'dropouts[{i}] needs finite start_s (s) and finite '
+                                     f'duration_s >= 0 s, got {d!r}')
         if abs(self.trolley_velocity_mps) > self.drive.velocity_limit_mps:
             raise ParameterError(
                 f'trolley_velocity_mps = {self.trolley_velocity_mps:g} m/s exceeds the drive '
@@ -238,9 +268,9 @@ class GantryPlant:
     Nonlinear gantry: drive + variable-length pendulum + sensors, stepped by the caller.
 
     ``advance(command, dt)`` holds a velocity command for dt seconds;
-    ``measure()`` draws one noisy sensor sample.  A non-finite command is ignored (the
-    previous one is held) and counted in ``rejected_commands``; commands beyond the
-    drive's velocity limit are clamped.
+    ``measure()`` draws one noisy sensor sample (angle NaN during a dropout).  A
+    non-finite command is ignored (the previous one is held) and counted in
+    ``rejected_commands``; commands beyond the drive's velocity limit are clamped.
     """
 
     def __init__(self, config: PlantConfig, seed: Optional[int] = 0):
@@ -277,12 +307,23 @@ class GantryPlant:
         return PlantState(self._t, float(x), float(v), float(th), float(om), length, rate,
                           self._ref, self._command)
 
+    def angle_available(self) -> bool:
+        """Return False while a dropout of the angle sensor covers the current time."""
+        return not any(d.covers(self._t) for d in self.config.dropouts)
+
     def measure(self) -> Measurements:
-        """Draw one sensor sample of the current state (noise, bias, cable scale error)."""
+        """
+        Draw one sensor sample of the current state (noise, bias, cable scale error).
+
+        During a dropout (``PlantConfig.dropouts``) the angle reading is NaN: the sensor
+        delivered nothing.  The noise of every sensor is drawn all the same, so a
+        dropout leaves the other readings and every later sample unchanged.
+        """
         s, sen = self.state, self.config.sensors
         n = self._rng.standard_normal(4)
+        angle = s.sway_angle_rad + sen.angle_bias_rad + sen.angle_noise_rad * n[0]
         return Measurements(
-            sway_angle_rad=s.sway_angle_rad + sen.angle_bias_rad + sen.angle_noise_rad * n[0],
+            sway_angle_rad=angle if self.angle_available() else math.nan,
             trolley_velocity_mps=s.trolley_velocity_mps + sen.velocity_noise_mps * n[1],
             trolley_position_m=s.trolley_position_m + sen.position_noise_m * n[2],
             cable_length_m=(s.cable_length_m * (1.0 + sen.cable_length_scale_error)
