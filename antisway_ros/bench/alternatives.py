@@ -55,6 +55,10 @@ class Method:
     is_law: bool = False
 
 
+#: Trolley speed, in Vmax, below which the trolley counts as at rest: a speed change of
+#: REST_SPEED Vmax still moves the sway amplitude by up to REST_SPEED Vmax tau0 (1 mm here).
+REST_SPEED = 1e-3
+
 METHODS = (
     Method('step', 'no anti-sway (velocity step)', 'tab:gray', VelocityStep),
     Method('zv', 'ZV shaper', 'tab:olive', ZVShaper),
@@ -104,11 +108,11 @@ def sway_at_rest(series) -> float:
     """
     Return the largest sway amplitude, m, once the trolley is at rest for good (NaN: never).
 
-    At rest: command 0 and |V| <= 1 % of Vmax from that sample to the end of the run.
-    Unlike ``Metrics.residual_sway_m`` (from 1 s after the last stop command) this waits
-    for a slow drive to finish its stop, whose last part still damps the sway.
+    At rest: command 0 and |V| <= REST_SPEED x Vmax from that sample to the end of the
+    run.  Unlike ``Metrics.residual_sway_m`` (from 1 s after the last stop command) this
+    waits for a slow drive to finish its stop, whose last part still changes the sway.
     """
-    still = ((np.abs(series.trolley_velocity_mps) <= 0.01 * series.v_max_mps)
+    still = ((np.abs(series.trolley_velocity_mps) <= REST_SPEED * series.v_max_mps)
              & (series.command_mps == 0.0))
     moving = np.nonzero(~still)[0]
     first = int(moving[-1]) + 1 if len(moving) else 0

@@ -69,7 +69,7 @@ class BenchSettings:
 
     profile: str = 'full'
     seed: int = 2026
-    states_per_target: int = 250
+    states_per_target: int = 300
     relay_step: float = 5e-4
     relay_tolerance: float = 2e-3
     dead_zone_radius: float = 0.03

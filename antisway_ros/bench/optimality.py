@@ -224,7 +224,8 @@ def plot_optimality(section: dict, out_dir: Path) -> List[str]:
             share = np.arange(1, len(excess) + 1) / total
             ax.step(excess, share, where='post', label=label)
         ax.axvline(100.0 * PAPER_CLAIM, color='k', ls=':', lw=1, label="paper's 10 %")
-        ax.set_xscale('symlog', linthresh=0.1)
+        ax.set_xscale('symlog', linthresh=1.0)
+        ax.set_xlim(left=-3.0)
         ax.set_xlabel('excess over the LP minimum time (%)')
         ax.set_ylabel('share of initial states')
         ax.set_title(f'{mode} target: cumulative distribution', fontsize=10)

@@ -214,7 +214,7 @@ def _alternatives(alt: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List
         'three-phase motion, THEORY.md §4); max sway |L sin θ| after the target; residual '
         "sway = largest amplitude A = sqrt((L sin θ)² + (L θ'/ω)²) from 1 s after the last "
         'stop command (`Metrics.residual_sway_m`); sway at rest = largest amplitude once '
-        "the trolley is at rest for good (command 0, |V| ≤ 1 % Vmax to the end; the bench's "
+        "the trolley is at rest for good (command 0, |V| ≤ 0.1 % Vmax to the end; the bench's "
         'own measure, which waits for a slow drive to finish stopping); position error at '
         "the end; switches = reversals of the command's sign.", '']
     rows = []
@@ -238,6 +238,20 @@ def _alternatives(alt: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List
     for name in plots.get('alternatives', []):
         lines += [f'![{name}]({plot_dir}/{name})', '']
     return lines
+
+
+def _identical_lines(rob: dict) -> tuple:
+    """Count the sweep points where this law's exact and piecewise-linear runs agree."""
+    same = total = 0
+    skip = ('method', 'wall_s')
+    for sweep in rob['sweeps']:
+        for value in sweep['values']:
+            runs = [{k: v for k, v in c.items() if k not in skip} for c in sweep['cases']
+                    if c['value'] == value and c['drive_model'] == 'matched'
+                    and c['method'] in ('law_exact', 'law_pwl')]
+            total += 1
+            same += runs[0] == runs[1]
+    return same, total
 
 
 def _robustness(rob: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str]:
@@ -270,6 +284,10 @@ def _robustness(rob: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[s
         rows.append(row)
     lines += ['Values at which each method breaks (— = nowhere in the sweep):', '']
     lines += _table(header, rows)
+    same, total = _identical_lines(rob)
+    lines += [f'The two switch lines of this law give identical runs (same metrics) at {same} '
+              f'of {total} sweep points: with drive compensation the terminal plans, not the '
+              'lines, time nearly every switch.', '']
     plot_names = plots.get('robustness', [])
     for sweep in rob['sweeps']:
         unit = sweep['unit']
