@@ -16,7 +16,9 @@ The simulated gantry node: ``ros2 run antisway_ros sim_gantry``.
 
 A thin adapter around :class:`antisway_ros.core.plant.GantryPlant`: each sample it
 publishes the four sensor readings, the true state and (every ``marker_every`` samples)
-RViz markers, and it holds the last velocity command between samples.
+RViz markers, and it holds the last velocity command between samples.  During a
+sensor dropout of the scenario (``plant: dropouts``) the angle topic is silent: the
+plant's NaN reading is not published.
 
 Timing modes
 ------------
@@ -31,9 +33,16 @@ Timing modes
   (measure, law step, advance), so the same scenario and seed give the same run.  If no
   command arrives within ``lockstep_timeout_s`` of wall time (no controller), the
   plant advances with the held command.  The first sample waits (at most that long)
-  until a controller is matched.  Everything happens in callbacks (command
-  subscription, wall timers), so it works in one executor with the controller as well
-  as across processes.
+  until a controller is matched.  A sample a dropout left incomplete is answered by
+  no command (the controller steps complete samples only): the plant advances after
+  one executor turn (a guard condition), holding the last command, so a dropout costs
+  no timeout.  A command that comes meanwhile, the controller's stop after
+  ``measurement_timeout_s`` without the angle, is held from the next advance on; when
+  it falls within a sample of its check time on sim time depends on message timing,
+  so the stop is the one part of a dropout run that may differ by a sample from run to
+  run.  Everything happens in callbacks (command subscription, wall timers, the guard
+  condition), so it works in one executor with the controller as well as across
+  processes.
 * Sim time, paced (``use_sim_clock: true, lockstep: false``): a wall timer advancing
   ``real_time_factor`` simulated seconds per wall second, publishing ``/clock``.
 
@@ -41,7 +50,10 @@ Caveats of lockstep across processes: discovery is asymmetric, so the controller
 still miss the first samples after the gantry sees it matched (each costs a timeout, at
 rest); and a command that arrives after its sample timed out is taken as the answer to
 the next sample (the command carries no stamp), so keep the timeout well above the
-controller's response time.
+controller's response time.  For the same reason a dropout should not end just as the
+controller's staleness stop comes (a dropout between ``measurement_timeout_s`` and
+that plus a quarter of it): the stop would be taken as the answer to the first complete
+sample after it.
 """
 
 from dataclasses import replace
@@ -158,7 +170,7 @@ class SimGantryNode(Node):
         self._commands = 0
         self._ignored_commands = 0
         self._pending: Optional[float] = None
-        self._awaiting = False
+        self._awaiting = False  # lockstep: a complete sample is out, its command not yet in
         self._timeout_s = values['lockstep_timeout_s']
 
         self._measurement_pubs = [
@@ -181,6 +193,7 @@ class SimGantryNode(Node):
             self._start_timer = self.create_timer(_START_DELAY_S, self._on_start, clock=wall)
             self._watchdog = self.create_timer(self._timeout_s, self._on_watchdog, clock=wall,
                                                autostart=False)
+            self._go_on = self.create_guard_condition(self._advance_and_publish)
         else:
             wall_period = self._period_s / (values['real_time_factor'] if self._sim_clock
                                             else 1.0)
@@ -250,6 +263,7 @@ class SimGantryNode(Node):
         # A non-finite command goes to the plant too: it ignores and counts it.
         command = self._pending if self._pending is not None else self._plant.state.command_mps
         self._pending = None
+        self._awaiting = False
         self._plant.advance(command, self._period_s)
 
     def _advance_and_publish(self) -> None:
@@ -265,8 +279,13 @@ class SimGantryNode(Node):
         else:
             stamp = self.get_clock().now().to_msg()
         reading = self._plant.measure()
+        complete = True
         for pub, field in zip(self._measurement_pubs, MEASUREMENT_FIELDS):
-            pub.publish(Float64(data=float(getattr(reading, field))))
+            value = float(getattr(reading, field))
+            if math.isnan(value):
+                complete = False  # a sensor dropout: the sensor delivers nothing
+            else:
+                pub.publish(Float64(data=value))
         joints = JointState(name=['trolley', 'hoist', 'sway'],
                             position=[state.trolley_position_m, state.cable_length_m,
                                       state.sway_angle_rad],
@@ -277,9 +296,13 @@ class SimGantryNode(Node):
         if self._samples % self._marker_every == 0:
             self._markers_pub.publish(self._markers(state, stamp))
         self._samples += 1
-        if self._lockstep:
+        if self._lockstep and complete:
             self._awaiting = True
             self._watchdog.reset()
+        elif self._lockstep:
+            # No command answers an incomplete sample: go on after one executor turn,
+            # which lets the controller take this sample's clock first.
+            self._go_on.trigger()
 
     @staticmethod
     def _markers(state, stamp: Time) -> MarkerArray:
