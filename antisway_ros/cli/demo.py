@@ -12,17 +12,20 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-One-process demo: controller and simulated gantry in one executor, on sim time.
+One-process demo: controller, simulated gantry and recorder in one executor, on sim time.
 
-``ros2 run antisway_ros demo [--scenario FILE] [--record] [--json]``
+``ros2 run antisway_ros demo [--scenario FILE] [--no-record] [--bag-name NAME] [--json]``
 
 The simulated gantry runs in lockstep with the controller, so the run is the core
-simulator's run (same plant, seed and sample timing) carried over ROS topics.  An
-operator node sends the scenario's targets at their sample and records the true state
+simulator's run (same plant, seed and sample timing) carried over ROS topics; a sensor
+dropout of the scenario is the exception, see :mod:`antisway_ros.nodes.sim_gantry`.
+An operator node sends the scenario's targets at their sample and keeps the true state
 and the controller state of every sample; the run ends once the controller reports
 settled after the last target (plus ``--hold`` seconds, to see the residual sway) or
 at the scenario's duration.  The summary uses :func:`antisway_ros.core.metrics.
-compute_metrics` on the recorded series.
+compute_metrics` on the kept series.  Unless ``--no-record`` is given the recorder node
+writes every topic into a bag under ``--output-dir`` (``bags/``), stamped with sim
+time; the summary ends with the bag's path and the ``analyze`` command for it.
 """
 
 import argparse
@@ -42,7 +45,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, Float64MultiArray
+from std_msgs.msg import Float64, Float64MultiArray, String
 
 from .. import interfaces
 from ..core.errors import AntiswayError
@@ -59,6 +62,10 @@ SCENARIO_NAME = 'nominal_20m.yaml'
 #: Lockstep timeout, s of wall time: in one process the controller always answers, so
 #: this only guards against a stalled executor.
 LOCKSTEP_TIMEOUT_S = 30.0
+#: Draining the executor after the gantry stopped: spins of at most DRAIN_SPIN_S (wall
+#: s) until DRAIN_IDLE_SPINS in a row brought the recorder no message.
+DRAIN_SPIN_S = 0.01
+DRAIN_IDLE_SPINS = 10
 _MODES = list(Mode)
 
 
@@ -80,30 +87,54 @@ class RunObserver(Node):
     The operator and the observer of an in-process run (node ``antisway_demo``).
 
     Sends each target of the scenario so that the controller has it before stepping
-    the first sample at or after its time (the core simulator's rule), and keeps the
-    true state and the controller state of every sample.
+    the first sample at or after its time (the core simulator's rule), and keeps, for
+    every sample, the true state and what the controller made of it.  The controller
+    steps every complete sample once, in order (one controller-state message each).  A
+    sample that a sensor dropout of the scenario left incomplete is not stepped: it
+    holds the command and the mode last received (the stop after the controller's
+    measurement timeout comes as a bare command and mode) and has no phase point.
     """
 
     def __init__(self, scenario: Scenario, **kwargs):
         super().__init__('antisway_demo', **kwargs)
         self.period_s = 1.0 / scenario.plant.sensors.rate_hz
+        self._dropouts = scenario.plant.dropouts
         self._pending = sorted(scenario.targets)
         self.states: List[JointState] = []
-        self.outputs: List[tuple] = []
         self.targets_by_sample: List[tuple] = []    # (first sample, position m)
+        # Per sample: the controller-state vector (STATE_FIELDS), None until known.
+        self._rows: List[Optional[tuple]] = []
+        self._unpaired: List[tuple] = []   # stepped outputs whose sample is not in yet
+        self._next_stepped = 0             # first sample that may still await its output
+        self._done = 0                     # leading samples whose row is known
+        self._command_mps = 0.0
+        self._mode = ''
         self._target_pub = self.create_publisher(
             Float64, interfaces.TARGET_POSITION.name, qos_profile(interfaces.TARGET_POSITION.qos))
         self.create_subscription(JointState, interfaces.TRUE_STATE.name, self._on_true_state,
                                  qos_profile(interfaces.TRUE_STATE.qos))
         self.create_subscription(Float64MultiArray, interfaces.CONTROLLER_STATE.name,
-                                 lambda msg: self.outputs.append(tuple(msg.data)),
-                                 qos_profile(interfaces.CONTROLLER_STATE.qos))
+                                 self._on_output, qos_profile(interfaces.CONTROLLER_STATE.qos))
+        self.create_subscription(Float64, interfaces.VELOCITY_COMMAND.name, self._on_command,
+                                 qos_profile(interfaces.VELOCITY_COMMAND.qos))
+        self.create_subscription(String, interfaces.CONTROLLER_MODE.name, self._on_mode,
+                                 qos_profile(interfaces.CONTROLLER_MODE.qos))
         self._send_targets_due(0)
 
     @property
     def targets_pending(self) -> bool:
         """Return True while some target of the scenario has not been sent."""
         return bool(self._pending)
+
+    @property
+    def samples_done(self) -> int:
+        """Return the number of leading samples whose true state and output are known."""
+        return self._done
+
+    def stepped(self, sample: int) -> bool:
+        """Return True if the controller steps ``sample`` (no dropout withheld a reading)."""
+        t = sample * self.period_s
+        return not any(dropout.covers(t) for dropout in self._dropouts)
 
     def _send_targets_due(self, sample: int) -> None:
         t = sample * self.period_s
@@ -113,18 +144,54 @@ class RunObserver(Node):
             self._target_pub.publish(Float64(data=float(position)))
 
     def _on_true_state(self, msg: JointState) -> None:
+        sample = len(self.states)
         self.states.append(msg)
+        self._rows.append(None)
+        if sample and not self.stepped(sample - 1):
+            # The previous sample got no step: it held what the controller last sent.
+            row = [math.nan] * len(STATE_FIELDS)
+            row[STATE_FIELDS.index('mode_code')] = _MODES.index(Mode(self._mode)) \
+                if self._mode else math.nan
+            row[STATE_FIELDS.index('velocity_command_mps')] = self._command_mps
+            self._rows[sample - 1] = tuple(row)
+        self._pair_outputs()
         # Sample k is out and the controller is stepping it: a target due at sample
         # k + 1 sent now is taken before that sample is stepped.
         self._send_targets_due(len(self.states))
 
+    def _on_output(self, msg: Float64MultiArray) -> None:
+        output = tuple(msg.data)
+        self._command_mps = output[STATE_FIELDS.index('velocity_command_mps')]
+        self._mode = _MODES[int(output[STATE_FIELDS.index('mode_code')])].value
+        self._unpaired.append(output)
+        self._pair_outputs()
+
+    def _on_command(self, msg: Float64) -> None:
+        self._command_mps = msg.data
+
+    def _on_mode(self, msg: String) -> None:
+        self._mode = msg.data
+
+    def _pair_outputs(self) -> None:
+        while self._unpaired:
+            while (self._next_stepped < len(self.states)
+                   and not self.stepped(self._next_stepped)):
+                self._next_stepped += 1
+            if self._next_stepped == len(self.states):
+                return  # the output of a sample whose true state is still on its way
+            self._rows[self._next_stepped] = self._unpaired.pop(0)
+            self._next_stepped += 1
+        while self._done < len(self._rows) and self._rows[self._done] is not None:
+            self._done += 1
+
     def mode_at(self, sample: int) -> str:
-        """Return the controller's mode after stepping ``sample``."""
-        return _MODES[int(self.outputs[sample][STATE_FIELDS.index('mode_code')])].value
+        """Return the controller's mode after ``sample`` ('' before its first message)."""
+        code = self._rows[sample][STATE_FIELDS.index('mode_code')]
+        return _MODES[int(code)].value if math.isfinite(code) else ''
 
     def series(self, samples: int, g_mps2: float, v_max_mps: float) -> RunSeries:
         """Return the first ``samples`` samples as a RunSeries (true state + law output)."""
-        states, outputs = self.states[:samples], np.array(self.outputs[:samples], dtype=float)
+        states, outputs = self.states[:samples], np.array(self._rows[:samples], dtype=float)
         field = {name: outputs[:, i] for i, name in enumerate(STATE_FIELDS)}
         target = np.full(samples, math.nan)
         for first, position in self.targets_by_sample:
@@ -160,8 +227,19 @@ def recorder_available() -> bool:
     return importlib.util.find_spec('antisway_ros.nodes.recorder') is not None
 
 
+def _drain(executor, nodes, idle_spins: int = DRAIN_IDLE_SPINS) -> None:
+    """Spin until ``idle_spins`` spins in a row change no node's message count."""
+    counts, idle = None, 0
+    while idle < idle_spins:
+        executor.spin_once(timeout_sec=DRAIN_SPIN_S)
+        now = [node.message_count for node in nodes]
+        idle = idle + 1 if now == counts else 0
+        counts = now
+
+
 def run_in_process(scenario_path, *, context: Context, until_settled: bool = True,
-                   hold_s: float = 2.0, record: bool = False,
+                   hold_s: float = 2.0, record: bool = False, output_dir: str = 'bags',
+                   bag_name: str = '', marker_every: Optional[int] = None,
                    lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S,
                    wall_limit_s: Optional[float] = None) -> InProcessRun:
     """
@@ -171,8 +249,12 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
     after the controller settles on the last target, else it runs for the scenario's
     duration, the exact sample count of
     :func:`antisway_ros.core.simulator.run_scenario`.  ``record`` adds the recorder node
-    (``antisway_ros.nodes.recorder``) writing a bag under ``bags/``.  ``wall_limit_s``
-    is a safety net for tests: TimeoutError if the run takes longer in wall time.
+    (``antisway_ros.nodes.recorder``) on sim time, writing a bag ``bag_name`` (empty:
+    ``<YYYYmmdd-HHMMSS>_<scenario>``) under ``output_dir``; the gantry stops first and
+    the recorder takes in everything still on its way, so the bag holds the samples of
+    the returned series (in a full-duration run possibly one more).  ``marker_every``
+    overrides the gantry's marker rate.  ``wall_limit_s`` is a safety net for tests:
+    TimeoutError if the run takes longer in wall time.
     """
     scenario = Scenario.load(str(scenario_path))
     period = 1.0 / scenario.plant.sensors.rate_hz
@@ -189,11 +271,13 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
         recorder = None
         if record:
             if not recorder_available():
-                raise AntiswayError('--record needs antisway_ros.nodes.recorder, which is '
-                                    'not installed')
+                raise AntiswayError('recording needs antisway_ros.nodes.recorder, which is '
+                                    'not installed (--no-record runs without it)')
             from ..nodes.recorder import RecorderNode
             recorder = RecorderNode(context=context, parameter_overrides=[
-                sim_time, Parameter('scenario', value=scenario.name)])
+                sim_time, Parameter('scenario', value=scenario.name),
+                Parameter('output_dir', value=str(output_dir)),
+                Parameter('bag_name', value=bag_name)])
             nodes.append(recorder)
         for node in nodes:
             executor.add_node(node)
@@ -203,17 +287,20 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
             if time.monotonic() > deadline:
                 raise TimeoutError('the controller did not take the first target')
             executor.spin_once(timeout_sec=0.1)
-        sim = SimGantryNode(context=context, parameter_overrides=[
+        sim_parameters = [
             Parameter('scenario', value=str(scenario_path)),
             Parameter('use_sim_clock', value=True), Parameter('lockstep', value=True),
-            Parameter('lockstep_timeout_s', value=float(lockstep_timeout_s))])
+            Parameter('lockstep_timeout_s', value=float(lockstep_timeout_s))]
+        if marker_every is not None:
+            sim_parameters.append(Parameter('marker_every', value=int(marker_every)))
+        sim = SimGantryNode(context=context, parameter_overrides=sim_parameters)
         nodes.append(sim)
         executor.add_node(sim)
 
         settled_at = None
         hold = int(round(hold_s / period))
         while True:
-            done = min(len(observer.states), len(observer.outputs))
+            done = observer.samples_done
             if done >= samples:
                 break
             if until_settled and done and not observer.targets_pending:
@@ -225,8 +312,14 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
                 raise TimeoutError(f'in-process run of {scenario.name} still at sample '
                                    f'{done} of {samples} after {wall_limit_s:g} s wall time')
             executor.spin_once(timeout_sec=1.0)
-        series = observer.series(min(done, samples), scenario.plant.g_mps2,
-                                 scenario.controller.v_max_mps)
+        # No sample after this one; the answers to the samples out are still taken in.
+        executor.remove_node(sim)
+        nodes.remove(sim)
+        sim.destroy_node()
+        if recorder is not None:
+            _drain(executor, [recorder])
+        done = observer.samples_done if until_settled else min(observer.samples_done, samples)
+        series = observer.series(done, scenario.plant.g_mps2, scenario.controller.v_max_mps)
         bag_path = recorder.bag_path if recorder is not None else None
     finally:
         executor.shutdown()
@@ -254,27 +347,79 @@ def summary_text(run: InProcessRun) -> str:
         f'  settled          {"yes" if m.settled else "no"}',
     ]
     if run.bag_path is not None:
-        lines.append(f'  bag              {run.bag_path}')
+        lines += [f'  bag              {run.bag_path}', analyze_hint(run.bag_path)]
     return '\n'.join(lines)
 
 
+def analyze_hint(bag_path) -> str:
+    """Return the line telling how to analyse a recorded bag."""
+    return (f'analyse it with: python -m antisway_ros analyze {bag_path}   '
+            f'(ROS: ros2 run antisway_ros analyze {bag_path})')
+
+
+def json_report(run: InProcessRun, scenario_path) -> dict:
+    """
+    Return the ``--json`` report of a run (strict JSON: NaN as None).
+
+    The metrics at the top level, then ``scenario``, ``scenario_file``, ``samples``,
+    ``duration_s`` (sim time of the last sample), ``bag`` (None without recording), the
+    settings the metrics need (``v_max_mps``, ``g_mps2``, ``position_tolerance_m``,
+    ``sway_tolerance_m``) and ``controller``: the law's parameters the run used.
+    """
+    report = {k: _json_value(v) for k, v in run.metrics.as_dict().items()}
+    scenario = run.scenario
+    report.update(
+        scenario=scenario.name, scenario_file=str(scenario_path), samples=len(run.series.t),
+        duration_s=float(run.series.t[-1]), bag=str(run.bag_path) if run.bag_path else None,
+        v_max_mps=scenario.controller.v_max_mps, g_mps2=scenario.plant.g_mps2,
+        position_tolerance_m=scenario.position_tolerance_m,
+        sway_tolerance_m=scenario.sway_tolerance_m,
+        controller={k: _json_value(v) for k, v in scenario.controller.as_dict().items()})
+    return report
+
+
 def _json_value(value):
+    if hasattr(value, 'item'):  # numpy scalar
+        value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
         return None
+    return value
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'must be a whole number >= 1, got {text}')
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = float(text)
+    if not value >= 0.0 or math.isinf(value):
+        raise argparse.ArgumentTypeError(f'must be a finite number >= 0, got {text}')
     return value
 
 
 def main(args=None) -> int:
     """Run the demo; print the summary (``--json``: the metrics as JSON)."""
     parser = argparse.ArgumentParser(
-        prog='demo', description='Controller and simulated gantry in one process, on sim '
-        'time, for one scenario; prints transfer time, phases, sway and position error.')
+        prog='demo', description='Controller, simulated gantry and recorder in one process, '
+        'on sim time, for one scenario; prints transfer time, phases, sway and position '
+        'error, and where the bag of the run is.')
     parser.add_argument('--scenario', type=Path, default=None, metavar='FILE',
                         help=f'scenario YAML file (default: config/scenarios/{SCENARIO_NAME})')
-    parser.add_argument('--record', action='store_true',
-                        help='also record every topic into a bag under bags/')
+    parser.add_argument('--record', action=argparse.BooleanOptionalAction, default=True,
+                        help='record every topic into a bag (default; --no-record: do not)')
+    parser.add_argument('--output-dir', default='bags', metavar='DIR',
+                        help='folder the bag is created in (default: bags)')
+    parser.add_argument('--bag-name', default='', metavar='NAME',
+                        help='bag folder name (default: <YYYYmmdd-HHMMSS>_<scenario>); an '
+                        'existing bag is never overwritten')
+    parser.add_argument('--marker-every', type=_positive_int, default=None, metavar='N',
+                        help="publish the gantry's markers every N-th sample (default: the "
+                        "gantry's 5)")
     parser.add_argument('--json', action='store_true', help='print the metrics as JSON')
-    parser.add_argument('--hold', type=float, default=2.0, metavar='S',
+    parser.add_argument('--hold', type=_non_negative, default=2.0, metavar='S',
                         help='sim seconds to go on after settling (residual sway), default 2')
     parser.add_argument('--full', action='store_true',
                         help="run the scenario's whole duration instead of stopping once "
@@ -285,7 +430,9 @@ def main(args=None) -> int:
     rclpy.init(args=['demo'] + ros_args, context=context)
     try:
         run = run_in_process(scenario_path, context=context, until_settled=not options.full,
-                             hold_s=options.hold, record=options.record)
+                             hold_s=options.hold, record=options.record,
+                             output_dir=options.output_dir, bag_name=options.bag_name,
+                             marker_every=options.marker_every)
     except AntiswayError as err:
         print(f'error: {err}', file=sys.stderr)
         return 2
@@ -295,10 +442,9 @@ def main(args=None) -> int:
     finally:
         context.try_shutdown()
     if options.json:
-        report = {k: _json_value(v) for k, v in run.metrics.as_dict().items()}
-        report.update(scenario=run.scenario.name, samples=len(run.series.t),
-                      bag=str(run.bag_path) if run.bag_path else None)
-        print(json.dumps(report, indent=2))
+        print(json.dumps(json_report(run, scenario_path), indent=2))
+        if run.bag_path is not None:
+            print(analyze_hint(run.bag_path), file=sys.stderr)
     else:
         print(summary_text(run))
     return 0
