@@ -21,9 +21,9 @@
 sim_gantry:
   ros__parameters:
     # Scenario file (YAML, antisway_ros.core.scenario): when set, the plant (initial
-    # state, drive, sensors, hoisting profile, gusts) and the seed come from it and
-    # this node's plant parameters are ignored; '' = use them (constant cable
-    # length: hoisting and gusts need a scenario file).
+    # state, drive, sensors, hoisting profile, gusts, sensor dropouts) and the seed
+    # come from it and this node's plant parameters are ignored; '' = use them
+    # (constant cable length: hoisting, gusts and dropouts need a scenario file).
     # allowed: any text; read-only at run time
     scenario: ''
     # Initial trolley position.

@@ -31,31 +31,49 @@ Durability
   message written before the last ``flush()``, and ``repair_bag`` turns it into a
   complete bag.  Nothing is promised after a power loss (no fsync).
 
+Compression
+-----------
+``compression='zstd'`` compresses every MCAP chunk with Zstandard, as rosbag2's MCAP
+storage presets do (``metadata.yaml`` then names no rosbag2 compression: it is inside
+the MCAP file); ``ros2 bag``, Foxglove and ``read_bag`` read such a bag as it is, and
+``repair_bag`` recovers it too.
+
 No ROS import: this module runs without a ROS installation.
 """
 
+from dataclasses import replace
 from pathlib import Path
 import struct
-from typing import Mapping, Optional, Union
+import sys
+from typing import Iterator, Mapping, Optional, Union
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, Chunk, Message, Schema
+from mcap.stream_reader import breakup_chunk, StreamReader
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+from rosbags.rosbag2 import WriterError
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import get_typestore, Stores
 
 from ..core.errors import BagError
 from ..interfaces import QosSpec
 
-__all__ = ['BagWriter', 'qos_spec', 'repair_bag', 'rosbag_qos', 'ROSBAG2_VERSION', 'TYPESTORE']
+if sys.version_info >= (3, 14):
+    from compression import zstd
+else:
+    from backports import zstd  # what rosbags reads and writes zstd chunks with
+
+__all__ = ['BagWriter', 'COMPRESSIONS', 'qos_spec', 'repair_bag', 'rosbag_qos',
+           'ROSBAG2_VERSION', 'TYPESTORE']
 
 #: The rosbag2 metadata version ROS 2 Jazzy writes (QoS policies as names).
 ROSBAG2_VERSION = 9
 #: Message definitions and type hashes of ROS 2 Jazzy.
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+#: Chunk compressions ``BagWriter`` writes: none, or Zstandard.
+COMPRESSIONS = ('none', 'zstd')
 #: RMW_DURATION_INFINITE: what Jazzy records for unset deadline, lifespan and lease.
 _INFINITE = QosTime(sec=9223372036, nsec=854775807)
 
@@ -96,16 +114,24 @@ class BagWriter:
         The bag folder to create (its parent folders are created too).
     custom_data : mapping of str to str
         Stored in ``metadata.yaml`` under ``custom_data`` (e.g. scenario, namespace).
+    compression : str
+        One of COMPRESSIONS: ``'zstd'`` compresses each MCAP chunk (see the module notes).
 
     """
 
     def __init__(self, path: Union[str, Path], *,
-                 custom_data: Optional[Mapping[str, str]] = None):
+                 custom_data: Optional[Mapping[str, str]] = None, compression: str = 'none'):
         self.path = Path(path)
+        if compression not in COMPRESSIONS:
+            raise BagError(f'{self.path}: unknown compression {compression!r}; allowed: '
+                           f'{", ".join(COMPRESSIONS)}')
         if self.path.exists():
             raise BagError(f'{self.path}: exists already; a recording is never overwritten')
         self._writer = Writer(self.path, version=ROSBAG2_VERSION,
                               storage_plugin=StoragePlugin.MCAP)
+        if compression == 'zstd':
+            # STORAGE mode is the MCAP plugin's own chunk compression, not rosbag2's.
+            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         for key, value in (custom_data or {}).items():
             self._writer.set_custom_data(str(key), str(value))
         try:
@@ -179,6 +205,19 @@ class BagWriter:
         self.close()
 
 
+def _records(reader: StreamReader) -> Iterator[object]:
+    """Yield the records of an MCAP stream, those inside chunks (any compression) too."""
+    for record in reader.records:
+        if not isinstance(record, Chunk):
+            yield record
+        elif record.compression == 'zstd':
+            # mcap decompresses zstd only with the zstandard package; rosbags' zstd does.
+            yield from breakup_chunk(replace(record, compression='',
+                                             data=zstd.decompress(record.data)))
+        else:
+            yield from breakup_chunk(record)
+
+
 def repair_bag(path: Union[str, Path], output: Optional[Union[str, Path]] = None) -> Path:
     """
     Rebuild a complete bag from a bag whose writer was killed before ``close()``.
@@ -205,14 +244,14 @@ def repair_bag(path: Union[str, Path], output: Optional[Union[str, Path]] = None
     for mcap_path in files:
         with open(mcap_path, 'rb') as stream:
             try:
-                for record in StreamReader(stream).records:
+                for record in _records(StreamReader(stream, emit_chunks=True)):
                     if isinstance(record, Schema):
                         schemas[record.id] = record.name
                     elif isinstance(record, Channel):
                         channels[record.id] = record
                     elif isinstance(record, Message):
                         messages.append(record)
-            except (McapError, struct.error, ValueError, UnicodeDecodeError):
+            except (McapError, struct.error, ValueError, UnicodeDecodeError, zstd.ZstdError):
                 pass  # the file breaks off inside a record: everything before it is kept
     if not channels:
         raise BagError(f'{path}: no complete MCAP chunk, nothing to recover')

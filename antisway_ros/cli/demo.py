@@ -48,6 +48,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, String
 
 from .. import interfaces
+from ..bag.writer import COMPRESSIONS
 from ..core.errors import AntiswayError
 from ..core.law import Mode, STATE_FIELDS
 from ..core.metrics import compute_metrics, Metrics, RunSeries
@@ -239,7 +240,8 @@ def _drain(executor, nodes, idle_spins: int = DRAIN_IDLE_SPINS) -> None:
 
 def run_in_process(scenario_path, *, context: Context, until_settled: bool = True,
                    hold_s: float = 2.0, record: bool = False, output_dir: str = 'bags',
-                   bag_name: str = '', marker_every: Optional[int] = None,
+                   bag_name: str = '', compression: str = 'none',
+                   marker_every: Optional[int] = None,
                    lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S,
                    wall_limit_s: Optional[float] = None) -> InProcessRun:
     """
@@ -250,7 +252,8 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
     duration, the exact sample count of
     :func:`antisway_ros.core.simulator.run_scenario`.  ``record`` adds the recorder node
     (``antisway_ros.nodes.recorder``) on sim time, writing a bag ``bag_name`` (empty:
-    ``<YYYYmmdd-HHMMSS>_<scenario>``) under ``output_dir``; the gantry stops first and
+    ``<YYYYmmdd-HHMMSS>_<scenario>``) under ``output_dir`` with the MCAP chunk
+    ``compression`` (``bag.writer.COMPRESSIONS``); the gantry stops first and
     the recorder takes in everything still on its way, so the bag holds the samples of
     the returned series (in a full-duration run possibly one more).  ``marker_every``
     overrides the gantry's marker rate.  ``wall_limit_s`` is a safety net for tests:
@@ -277,7 +280,8 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
             recorder = RecorderNode(context=context, parameter_overrides=[
                 sim_time, Parameter('scenario', value=scenario.name),
                 Parameter('output_dir', value=str(output_dir)),
-                Parameter('bag_name', value=bag_name)])
+                Parameter('bag_name', value=bag_name),
+                Parameter('compression', value=compression)])
             nodes.append(recorder)
         for node in nodes:
             executor.add_node(node)
@@ -415,6 +419,8 @@ def main(args=None) -> int:
     parser.add_argument('--bag-name', default='', metavar='NAME',
                         help='bag folder name (default: <YYYYmmdd-HHMMSS>_<scenario>); an '
                         'existing bag is never overwritten')
+    parser.add_argument('--compression', choices=COMPRESSIONS, default='none',
+                        help='MCAP chunk compression of the bag (default: none)')
     parser.add_argument('--marker-every', type=_positive_int, default=None, metavar='N',
                         help="publish the gantry's markers every N-th sample (default: the "
                         "gantry's 5)")
@@ -432,6 +438,7 @@ def main(args=None) -> int:
         run = run_in_process(scenario_path, context=context, until_settled=not options.full,
                              hold_s=options.hold, record=options.record,
                              output_dir=options.output_dir, bag_name=options.bag_name,
+                             compression=options.compression,
                              marker_every=options.marker_every)
     except AntiswayError as err:
         print(f'error: {err}', file=sys.stderr)

@@ -34,7 +34,7 @@ from rclpy.node import Node
 from .ros_common import declare_parameter_table, message_class, qos_profile, run_node
 from .ros_common import usage_text
 from ..bag.reader import NAMESPACE_KEY
-from ..bag.writer import BagWriter
+from ..bag.writer import BagWriter, COMPRESSIONS
 from ..core.params import ParamSpec
 from ..interfaces import RECORDED_TOPICS
 
@@ -49,6 +49,9 @@ RECORDER_PARAMETERS = (
               runtime=False),
     ParamSpec('scenario', '', 'Scenario name, part of the bag name and stored in its '
               'metadata', runtime=False),
+    ParamSpec('compression', 'none', 'MCAP chunk compression: none, or zstd (a few times '
+              'smaller; ros2 bag, Foxglove and antisway_ros read both)',
+              choices=COMPRESSIONS, runtime=False),
     ParamSpec('flush_period_s', 1.0, 'Wall-clock period at which recorded messages are '
               'handed to the operating system (what a SIGKILL can lose at most)', 's',
               0.01, 60.0, runtime=False),
@@ -89,7 +92,8 @@ class RecorderNode(Node):
         self.bag_path = bag_path_for(params['output_dir'], params['bag_name'],
                                      params['scenario'], datetime.now())
         self._bag = BagWriter(self.bag_path, custom_data={
-            NAMESPACE_KEY: self.get_namespace(), 'antisway_ros.scenario': params['scenario']})
+            NAMESPACE_KEY: self.get_namespace(), 'antisway_ros.scenario': params['scenario']},
+            compression=params['compression'])
         self._subscriptions_by_topic = {}
         for spec in RECORDED_TOPICS:
             topic = self._bag.add_topic(self.resolve_topic_name(spec.name), spec.type, spec.qos)

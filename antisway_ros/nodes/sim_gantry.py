@@ -97,10 +97,10 @@ PLANT_PARAMETER_SPECS = (_fixed(PLANT_PARAMETERS) + _fixed(DRIVE_PARAMETERS, 'dr
 
 PARAMETERS = (
     ParamSpec('scenario', '', 'Scenario file (YAML, antisway_ros.core.scenario): when set, '
-              'the plant (initial state, drive, sensors, hoisting profile, gusts) and the '
-              "seed come from it and this node's plant parameters are ignored; '' = use "
-              'them (constant cable length: hoisting and gusts need a scenario file)',
-              runtime=False),
+              'the plant (initial state, drive, sensors, hoisting profile, gusts, sensor '
+              "dropouts) and the seed come from it and this node's plant parameters are "
+              "ignored; '' = use them (constant cable length: hoisting, gusts and dropouts "
+              'need a scenario file)', runtime=False),
 ) + PLANT_PARAMETER_SPECS + (
     ParamSpec('seed', 0, 'Seed of the sensor noise (same seed, same run)', '', 0,
               2 ** 31 - 1, runtime=False),
