@@ -57,7 +57,7 @@ def test_writes_the_markdown_json_and_every_plot_it_links(bench):
     assert written == results
     assert set(written) == {'meta', 'optimality', 'alternatives', 'robustness', 'compute'}
     links = re.findall(r'!\[[^\]]*\]\(([^)]+\.png)\)', markdown)
-    assert len(links) == 3 + len(SWEEPS)
+    assert len(links) == 4 + len(SWEEPS)
     for link in links:
         assert (root / link).is_file(), link
     for heading in ('## 1. Optimality', '## 2. Against the alternatives',
@@ -75,6 +75,7 @@ def test_json_sections_hold_every_method_sweep_and_figure(bench):
     for mode in ('start', 'braking'):
         assert set(results['optimality']['summary'][mode]) >= {'exact', 'pwl', 'pwl_dead_zone'}
         assert len(results['optimality']['states'][mode]) == 3
+        assert len(results['optimality']['near_nominal'][mode]) == 3
     compute = results['compute']
     assert compute['law_step']['law_exact']['step_us']['count'] > 0
     assert compute['simulator']['closed_loop_real_time_factor'] > 0

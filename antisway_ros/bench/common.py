@@ -45,6 +45,9 @@ class BenchSettings:
         Seed of the random initial states and of every simulated run's sensor noise.
     states_per_target : int
         Random initial states per target (start and braking) in the optimality benchmark.
+    near_nominal_points : int
+        Initial sways swept through each nominal manoeuvre (start from rest, braking
+        from cruise) in the optimality benchmark.
     relay_step : float
         Integration step of the ideal relay, tau0.
     relay_tolerance : float
@@ -70,6 +73,7 @@ class BenchSettings:
     profile: str = 'full'
     seed: int = 2026
     states_per_target: int = 300
+    near_nominal_points: int = 21
     relay_step: float = 5e-4
     relay_tolerance: float = 2e-3
     dead_zone_radius: float = 0.03
@@ -88,14 +92,14 @@ class BenchSettings:
     @classmethod
     def quick(cls, **changes) -> 'BenchSettings':
         """Return the smaller sweep of ``--quick`` (a few minutes)."""
-        return replace(cls(profile='quick', states_per_target=40, step_replays=1,
-                           speed_repeats=1, ros_samples=500), **changes)
+        return replace(cls(profile='quick', states_per_target=40, near_nominal_points=11,
+                           step_replays=1, speed_repeats=1, ros_samples=500), **changes)
 
     @classmethod
     def tiny(cls, **changes) -> 'BenchSettings':
         """Return the smallest run that exercises every section (for the test)."""
-        return replace(cls(profile='tiny', states_per_target=3, step_replays=1,
-                           speed_repeats=1, ros=False, ros_samples=100),
+        return replace(cls(profile='tiny', states_per_target=3, near_nominal_points=3,
+                           step_replays=1, speed_repeats=1, ros=False, ros_samples=100),
                        **changes)
 
     def as_dict(self) -> dict:
@@ -105,7 +109,7 @@ class BenchSettings:
 
 class Pool:
     """
-    Map a function over jobs, in ``workers`` processes (or inline for one worker).
+    Run a function over jobs, in ``workers`` processes (or inline for one worker).
 
     The processes come from a fork server, not a plain fork: the benchmark process may
     hold DDS threads (the ROS part), and forking a threaded process can deadlock.

@@ -55,6 +55,9 @@ PAPER_CLAIM = 0.10
 BOX = 2.0
 #: The nominal manoeuvre of each target: start from rest, braking from cruise.
 NOMINAL = {'start': (0.0, 0.0), 'braking': (1.0, 0.0)}
+#: Largest initial sway |phi0| of the sweep through the nominal manoeuvre: the load at a
+#: turning point of its swing, displaced by up to half of Vmax tau0.
+NEAR_NOMINAL_SWAY = 0.5
 
 
 def random_states(n: int, mode: str, rng: np.random.Generator) -> np.ndarray:
@@ -113,19 +116,29 @@ def _summary(rows: List[dict], key: str) -> dict:
 def run_optimality(settings: BenchSettings, pool) -> dict:
     """Run the optimality benchmark; return its JSON section (with every state's row)."""
     rng = np.random.default_rng(settings.seed)
+    sways = np.linspace(-NEAR_NOMINAL_SWAY, NEAR_NOMINAL_SWAY, settings.near_nominal_points)
     jobs = []
     for mode in ('start', 'braking'):
         psi0, phi0 = NOMINAL[mode]
         jobs.append((mode, psi0, phi0, settings))
         for psi0, phi0 in random_states(settings.states_per_target, mode, rng):
             jobs.append((mode, float(psi0), float(phi0), settings))
+        jobs += [(mode, NOMINAL[mode][0], float(phi0), settings) for phi0 in sways]
     rows = pool.run(_state_job, jobs)
     nominal = {}
+    near_nominal = {}
     out_rows = {}
     summary: Dict[str, dict] = {}
+    n_random = settings.states_per_target
     for mode in ('start', 'braking'):
         mode_rows = [r for r in rows if r['mode'] == mode]
-        nominal_row, random_rows = mode_rows[0], mode_rows[1:]
+        nominal_row = mode_rows[0]
+        random_rows = mode_rows[1:1 + n_random]
+        near_nominal[mode] = [{
+            'psi0': r['psi0'], 'phi0': r['phi0'], 't_min': finite_or_none(r['t_min']),
+            **{key: finite_or_none(r[key]['time']) for key in LINES},
+            **{key + '_excess_pct': finite_or_none(100.0 * _excess(r, key)) for key in LINES}}
+            for r in mode_rows[1 + n_random:]]
         nominal[mode] = {
             'psi0': nominal_row['psi0'], 'phi0': nominal_row['phi0'],
             't_min': nominal_row['t_min'],
@@ -151,6 +164,7 @@ def run_optimality(settings: BenchSettings, pool) -> dict:
             'lines': {key: label for key, (_, _, label) in LINES.items()},
         },
         'nominal': nominal,
+        'near_nominal': near_nominal,
         'summary': summary,
         'states': out_rows,
     }
@@ -233,6 +247,28 @@ def plot_optimality(section: dict, out_dir: Path) -> List[str]:
         ax.legend(fontsize=7)
     fig.tight_layout()
     names.append('optimality_excess_cdf.png')
+    fig.savefig(out_dir / names[-1], dpi=80)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, mode in zip(axes, ('start', 'braking')):
+        rows = section['near_nominal'][mode]
+        phi0 = np.array([r['phi0'] for r in rows])
+        for key, (_, _, label) in LINES.items():
+            excess = np.array([np.nan if r[key + '_excess_pct'] is None
+                               else r[key + '_excess_pct'] for r in rows])
+            ax.plot(phi0, excess, marker='o', ms=3, label=label)
+        ax.axhline(100.0 * PAPER_CLAIM, color='k', ls=':', lw=1, label="paper's 10 %")
+        ax.set_yscale('symlog', linthresh=1.0)
+        ax.set_xlabel('initial scaled sway φ0 (Vmax)')
+        ax.set_ylabel('excess over the LP minimum time (%)')
+        psi_n = NOMINAL[mode][0]
+        what = 'start from rest' if mode == 'start' else 'braking from cruise'
+        ax.set_title(f'{what} with an initial sway: ψ0 = {psi_n:g}, φ0 varied', fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    names.append('optimality_near_nominal.png')
     fig.savefig(out_dir / names[-1], dpi=80)
     plt.close(fig)
     return names

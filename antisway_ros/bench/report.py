@@ -132,6 +132,23 @@ def _headline(results: dict) -> List[str]:
     return lines
 
 
+def _claim_interval(rows: List[dict]) -> str:
+    """Return the run of tried sways around 0 where the dead-zone lines meet the claim."""
+    if not rows:
+        return 'no interval around 0'
+    ok = [r['pwl_dead_zone_excess_pct'] is not None
+          and r['pwl_dead_zone_excess_pct'] <= 100.0 * PAPER_CLAIM for r in rows]
+    centre = min(range(len(rows)), key=lambda i: abs(rows[i]['phi0']))
+    if not ok[centre]:
+        return 'no interval around 0'
+    lo = hi = centre
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    while hi < len(rows) - 1 and ok[hi + 1]:
+        hi += 1
+    return f"[{rows[lo]['phi0']:+.2f}, {rows[hi]['phi0']:+.2f}]"
+
+
 def _optimality(opt: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str]:
     m = opt['method']
     lines = [
@@ -172,22 +189,34 @@ def _optimality(opt: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[s
               'piecewise-linear lines pass through the exact switch point:', '']
     lines += _table(['target', 'from (ψ0, φ0)', 'LP minimum (τ0)']
                     + [LINES[k][2] + ' (τ0)' for k in LINES], rows)
+    rows = []
+    for mode in ('start', 'braking'):
+        for r in opt['near_nominal'][mode]:
+            rows.append([mode, f"({r['psi0']:g}, {r['phi0']:+.2f})", _f(r['t_min'], '.3f')]
+                        + [_f(r[k + '_excess_pct'], '+.1f', unit=' %') for k in LINES])
+    lines += ['Through the nominal manoeuvres with an initial sway (the load at a turning '
+              'point, displaced by φ0 Vmax τ0: ψ0 kept, φ0 varied):', '']
+    lines += _table(['target', '(ψ0, φ0)', 'LP minimum (τ0)'] + [LINES[k][2] for k in LINES],
+                    rows)
     share = {mode: opt['summary'][mode]['pwl_dead_zone']['within_paper_claim_share']
              for mode in ('start', 'braking')}
     strict = {mode: opt['summary'][mode]['pwl']['within_paper_claim_share']
               for mode in ('start', 'braking')}
+    near = {mode: _claim_interval(opt['near_nominal'][mode]) for mode in ('start', 'braking')}
     lines += [
-        f"**Where the paper's < 10 % holds.** With the dead zone, the piecewise-linear lines "
+        "**Where the paper's < 10 % holds.** With the dead zone, the piecewise-linear lines "
         f"are within 10 % of the minimum for {_f(share['start'], '.0f', 100.0)} % of the "
-        f"start states and {_f(share['braking'], '.0f', 100.0)} % of the braking states; "
-        f"without it (arrival radius {m['relay_tolerance']:g}) for "
+        f"random start states and {_f(share['braking'], '.0f', 100.0)} % of the braking "
+        f"states; without it (arrival radius {m['relay_tolerance']:g}) for "
         f"{_f(strict['start'], '.0f', 100.0)} % and {_f(strict['braking'], '.0f', 100.0)} %. "
-        'The map below shows where: green within the claim, red beyond it.  On a '
-        'part of the inclined line the relay slides toward the target instead of meeting '
-        "the last arc, and the slide is exponential (φ = -k(ψ - ψT) gives ψ' = -k(ψ - ψT)), "
-        'so its time grows with the log of 1/arrival radius: the dead zone is what makes '
-        'the lines usable.  The exact lines are optimal to the resolution of the measurement '
-        'everywhere.', '']
+        'Through the nominal manoeuvres, with the dead zone, the claim holds for initial '
+        f"sways φ0 in {near['start']} (start from rest) and {near['braking']} (braking from "
+        'cruise) of the values tried. Elsewhere the relay does not meet the last arc: it '
+        'reaches the inclined part of the line away from the exact switch point and slides '
+        'along it toward the target, chattering (the median switch counts above). On the '
+        "line φ = -k(ψ - ψT) the slide obeys ψ' = -k(ψ - ψT): it is exponential, and its "
+        'duration grows with log(1 / arrival radius). The exact lines are optimal to the '
+        'resolution of the measurement from every state.', '']
     for name in plots.get('optimality', []):
         lines += [f'![{name}]({plot_dir}/{name})', '']
     return lines
