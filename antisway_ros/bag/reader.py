@@ -163,7 +163,8 @@ def _deserialize(typestore, data: bytes, msgtype: str) -> object:
 
 
 def read_bag(path: Union[str, Path], topics: Sequence[TopicSpec] = RECORDED_TOPICS, *,
-             namespace: Optional[str] = None, raw: bool = False) -> RecordedBag:
+             namespace: Optional[str] = None, raw: bool = False,
+             optional: Sequence[TopicSpec] = ()) -> RecordedBag:
     """
     Read the messages of ``topics`` from the bag folder ``path``.
 
@@ -177,6 +178,9 @@ def read_bag(path: Union[str, Path], topics: Sequence[TopicSpec] = RECORDED_TOPI
         Namespace of the recorded nodes; default: the one the recorder stored, else ``/``.
     raw : bool
         Return the CDR bytes instead of message objects (for republishing).
+    optional : sequence of TopicSpec
+        Topics read as well if the bag has them (with their ``interfaces`` type); one
+        the bag lacks is not in ``messages``.
 
     Raises
     ------
@@ -197,8 +201,12 @@ def read_bag(path: Union[str, Path], topics: Sequence[TopicSpec] = RECORDED_TOPI
         namespace = metadata['custom_data'].get(NAMESPACE_KEY, '/')
     wanted = {resolve_topic(spec.name, namespace): spec for spec in topics}
     _check_topics(path, metadata['topics'], wanted)
+    present = {resolve_topic(spec.name, namespace): spec for spec in optional
+               if resolve_topic(spec.name, namespace) in metadata['topics']}
+    _check_topics(path, metadata['topics'], present)
+    wanted.update(present)
     storage = ', '.join(str(f) for f in metadata['files'])
-    messages = {spec.name: [] for spec in topics}
+    messages = {spec.name: [] for spec in wanted.values()}
     try:
         with AnyReader([path]) as reader:
             connections = [c for c in reader.connections if c.topic in wanted]

@@ -27,6 +27,13 @@ outside [cable_min_m, cable_max_m] is not stepped.  Here a sample is a
 message.  Not mirrored: the node's measurement timeout (fault and restart after
 ``measurement_timeout_s`` without readings) and parameter changes during the run.
 
+Targets are taken before the first step after their receive time.  A target received
+at the very time of a step, the rule on sim time, where a whole sample shares one
+clock value, is taken at that step if the controller state recorded for it already
+reports the target, else at the next step: in a lockstep run a target sent during
+sample k reaches the controller after it stepped k, one sent before the run before
+its first step (without a recorded controller state: at that step).
+
 Recorded commands are paired with the steps by time: step k takes the first command
 received at or after its own time and no later than the next step's time (inclusive,
 since a recorder on sim time may stamp a command with the next sample's clock).
@@ -42,15 +49,19 @@ import numpy as np
 from .reader import read_bag, RecordedBag, sample_sets
 from ..core.config import ControllerConfig
 from ..core.errors import ParameterError
-from ..core.law import AntiSwayController
+from ..core.law import AntiSwayController, STATE_FIELDS
 from ..core.plant import Measurements
-from ..interfaces import MEASUREMENT_TOPICS, TARGET_POSITION, VELOCITY_COMMAND
+from ..interfaces import CONTROLLER_STATE, MEASUREMENT_TOPICS, TARGET_POSITION
+from ..interfaces import VELOCITY_COMMAND
 
 __all__ = ['ReplayReport', 'compare_commands', 'pair_commands', 'replay_offline',
            'REPLAY_TOPICS']
 
 #: Topics the offline replay reads.
 REPLAY_TOPICS = MEASUREMENT_TOPICS + (TARGET_POSITION, VELOCITY_COMMAND)
+#: Read too when the bag has it: when a target was taken, as the controller saw it.
+_OPTIONAL_TOPICS = (CONTROLLER_STATE,)
+_TARGET_FIELD = STATE_FIELDS.index('target_position_m')
 #: Measurements field of each topic of MEASUREMENT_TOPICS, in order.
 _FIELDS = ('sway_angle_rad', 'trolley_velocity_mps', 'trolley_position_m', 'cable_length_m')
 
@@ -147,6 +158,20 @@ class ReplayReport:
                 f'{self.max_abs_difference_mps:g} m/s')
 
 
+def _pair(steps_ns: Sequence[int], messages: Sequence[Tuple[int, object]]) -> np.ndarray:
+    """Return the index of the message paired with each step (-1: none), see below."""
+    paired = np.full(len(steps_ns), -1)
+    next_message = 0
+    for k, step_ns in enumerate(steps_ns):
+        while next_message < len(messages) and messages[next_message][0] < step_ns:
+            next_message += 1
+        if next_message < len(messages) and (
+                k + 1 == len(steps_ns) or messages[next_message][0] <= steps_ns[k + 1]):
+            paired[k] = next_message
+            next_message += 1
+    return paired
+
+
 def pair_commands(steps_ns: Sequence[int], commands: Sequence[Tuple[int, object]]) -> np.ndarray:
     """
     Return the command (m/s) paired with each step; NaN where none was recorded.
@@ -155,16 +180,8 @@ def pair_commands(steps_ns: Sequence[int], commands: Sequence[Tuple[int, object]
     bag, both in time order.  Step k takes the first command not taken yet that was
     received at or after it and no later than step k+1.
     """
-    paired = np.full(len(steps_ns), np.nan)
-    next_command = 0
-    for k, step_ns in enumerate(steps_ns):
-        while next_command < len(commands) and commands[next_command][0] < step_ns:
-            next_command += 1
-        if next_command < len(commands) and (
-                k + 1 == len(steps_ns) or commands[next_command][0] <= steps_ns[k + 1]):
-            paired[k] = commands[next_command][1].data
-            next_command += 1
-    return paired
+    values = np.array([msg.data for _, msg in commands] + [np.nan], dtype=float)
+    return values[_pair(steps_ns, commands)]
 
 
 def _sample_usable(values, config: ControllerConfig) -> bool:
@@ -178,34 +195,45 @@ def replay_offline(bag: Union[RecordedBag, str, Path], config: ControllerConfig,
     """
     Replay the measurements of ``bag`` through ``AntiSwayController(config)``.
 
-    ``bag`` is a bag folder or a RecordedBag read with at least REPLAY_TOPICS.  A target
+    ``bag`` is a bag folder or a RecordedBag read with at least REPLAY_TOPICS (and the
+    controller state, if the bag has it: see the module notes on targets).  A target
     the law refuses (outside the rails) is skipped, as the controller node does.
     Raises BagError for a bag that cannot be read or lacks a topic.
     """
     if not isinstance(bag, RecordedBag):
-        bag = read_bag(bag, REPLAY_TOPICS)
+        bag = read_bag(bag, REPLAY_TOPICS, optional=_OPTIONAL_TOPICS)
     law = AntiSwayController(config)
-    targets = list(bag[TARGET_POSITION])
-    commands = bag[VELOCITY_COMMAND]
     names = [spec.name for spec in MEASUREMENT_TOPICS]
-    steps, offline, skipped = [], [], 0
+    steps, samples, skipped = [], [], 0
     for sample in sample_sets(bag, MEASUREMENT_TOPICS):
         values = [sample.messages[n][1].data if n in sample.messages else math.nan
                   for n in names]
         if not sample.complete or not _sample_usable(values, config):
             skipped += 1
             continue
-        step_ns = max(log_time for log_time, _ in sample.messages.values())
-        while targets and targets[0][0] <= step_ns:
+        steps.append(max(log_time for log_time, _ in sample.messages.values()))
+        samples.append(Measurements(**dict(zip(_FIELDS, values))))
+    states = bag.messages.get(CONTROLLER_STATE.name)
+    state_at = _pair(steps, states) if states is not None else np.full(len(steps), -1)
+
+    def taken_at(k: int, target_m: float) -> bool:
+        if state_at[k] < 0:
+            return True
+        reported = states[state_at[k]][1].data
+        return len(reported) == len(STATE_FIELDS) and reported[_TARGET_FIELD] == target_m
+
+    targets = list(bag[TARGET_POSITION])
+    offline = []
+    for k, (step_ns, measurements) in enumerate(zip(steps, samples)):
+        while targets and (targets[0][0] < step_ns or (
+                targets[0][0] == step_ns and taken_at(k, targets[0][1].data))):
             log_time, msg = targets.pop(0)
             try:
                 law.set_target(msg.data, log_time * 1e-9)
             except ParameterError:
                 pass  # refused by the node as well: the previous target stands
-        output = law.step(Measurements(**dict(zip(_FIELDS, values))), step_ns * 1e-9)
-        steps.append(step_ns)
-        offline.append(output.velocity_command_mps)
-    recorded = pair_commands(steps, commands)
+        offline.append(law.step(measurements, step_ns * 1e-9).velocity_command_mps)
+    recorded = pair_commands(steps, bag[VELOCITY_COMMAND])
     return ReplayReport(time_s=np.array(steps, dtype=float) * 1e-9,
                         replayed_mps=np.array(offline, dtype=float), recorded_mps=recorded,
                         skipped_samples=skipped, tolerance_mps=tolerance_mps)
