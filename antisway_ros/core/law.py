@@ -69,6 +69,8 @@ SHORT_MOVE_CRUISE = 0.3
 #: Distance to the target, in v_level tau0, beyond which braking cannot be due yet (the
 #: braking travel is about 1.2 there, twice that with the worst sway).
 BRAKING_HORIZON = 4.0
+#: Settling manoeuvres (sway braked out, position corrected) allowed per target.
+MAX_CORRECTIONS = 3
 #: Largest residual (phase-plane radius) a last switch may leave; a worse one means the
 #: phase point missed its last arc, and the manoeuvre goes round once more instead.
 FINAL_SWITCH_RADIUS = 0.25
@@ -160,6 +162,7 @@ class _Move:
     plan: Optional[Tuple[float, float]] = None        # warm start of the phase's plan
     brake_plan: Optional[Tuple[float, float]] = None  # warm start of braking-from-now
     nominal: Optional[Tuple[float, float]] = None     # (cable m, nominal braking travel)
+    corrections: int = 0                              # settling manoeuvres so far
     stop_only: bool = False                      # brake to rest now (new target behind)
 
 
@@ -448,6 +451,11 @@ class AntiSwayController:
         return ControlOutput(set_point, self._mode, point.real, point.imag, line_phi,
                              braking_point, move.target_m, move.level_mps)
 
+    def _sway_amplitude_m(self, tau0: float) -> float:
+        """Return the estimated sway amplitude, m, as a load displacement (trolley at rest)."""
+        offset = self._cable.length * math.sin(self._observer.theta)
+        return math.hypot(offset, (self._observer.v_load - self._velocity) * tau0)
+
     def _due(self, when: float, step: float) -> Optional[float]:
         """
         Return the in-sample time of a switch due ``when`` (tau0) from now, or None.
@@ -664,8 +672,17 @@ class AntiSwayController:
         return self._relay('braking', st, drive, step), 0.0
 
     def _settle(self, move: _Move, set_point: float = 0.0) -> ControlOutput:
-        """At rest at the end point: hold 0; correct a position error outside the dead zone."""
+        """
+        At rest at the end point: hold 0, and correct what the dead zone does not accept.
+
+        A residual sway over twice ``dead_zone_sway_m`` (left by a wrong cable-length
+        reading, say) is braked out at a velocity level that puts it on the braking
+        line's scale; then a position error over twice ``dead_zone_position_m`` makes a
+        short correcting move.  At most MAX_CORRECTIONS such manoeuvres per target, so
+        sensor noise above the dead zone cannot keep the crane busy.
+        """
         cfg = self._config
+        self._level = 0.0
         if move.stop_only:
             # Braked to rest for a new target (or a stop request): go on from here.
             self._move = None
@@ -673,14 +690,24 @@ class AntiSwayController:
             if self._pending_target is not None:
                 self._take_pending_target()
                 return self._decide()
-            return ControlOutput(0.0, Mode.IDLE)
-        self._level = 0.0
+            return ControlOutput(set_point, Mode.IDLE)
         error = move.target_m - self._position
         drive_at_rest = abs(self._velocity) < 0.02 * move.level_mps and self._ref == 0.0
-        if drive_at_rest and abs(error) > 2.0 * cfg.dead_zone_position_m:
-            self._move = None
-            self._start_move(move.target_m)
-            return self._decide()
+        if drive_at_rest and move.corrections < MAX_CORRECTIONS:
+            tau0 = math.sqrt(self._cable.length / cfg.g_mps2)
+            amplitude = self._sway_amplitude_m(tau0)
+            if amplitude > 2.0 * cfg.dead_zone_sway_m:
+                level = min(cfg.v_max_mps, amplitude / tau0)
+                self._move = _Move(move.target_m, move.direction, level,
+                                   corrections=move.corrections + 1)
+                self._mode = Mode.BRAKING
+                return self._decide()
+            if abs(error) > 2.0 * cfg.dead_zone_position_m:
+                self._move = None
+                self._start_move(move.target_m)
+                if self._move is not None:
+                    self._move.corrections = move.corrections + 1
+                return self._decide()
         if self._next_config is not None and drive_at_rest:
             self._apply_config(self._next_config)
         return ControlOutput(set_point, Mode.SETTLED, target_position_m=move.target_m,
