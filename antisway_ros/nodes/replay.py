@@ -28,9 +28,18 @@ The recorded bytes are published as they are.  With ``record_commands:=DIR`` the
 commands received back are written into a bag there, stamped with the playback time
 (the recording's clock), for ``antisway_ros.bag.replay_offline.compare_commands``.
 The node finishes after the last sample; ``main`` then exits.
+
+``replay BAG --offline [--params-file FILE | --scenario FILE] [--tolerance MPS]``
+starts no ROS at all: it runs :func:`antisway_ros.bag.replay_offline.replay_offline`,
+the bag's measurements through the control law configured by a controller parameter
+file (the ``antisway_controller`` or ``/**`` section) or a scenario's controller
+section (default: the defaults), prints the comparison with the recorded commands and
+exits 0 when they are identical, 1 when not, 2 on bad input.
 """
 
+import argparse
 from dataclasses import dataclass
+import math
 import signal
 import sys
 from typing import List, Optional, Tuple
@@ -45,16 +54,21 @@ from rclpy.parameter import Parameter
 from rclpy.signals import install_signal_handlers, SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
+import yaml
 
 from .ros_common import declare_parameter_table, EXIT_CONFIG_ERROR, message_class
 from .ros_common import qos_profile, usage_text, wants_help
 from ..bag.reader import read_bag, resolve_topic, sample_sets
+from ..bag.replay_offline import replay_offline
 from ..bag.writer import BagWriter
-from ..core.errors import AntiswayError
+from ..core.config import CONTROLLER_PARAMETERS, ControllerConfig
+from ..core.errors import AntiswayError, ParameterError
 from ..core.params import ParamSpec
+from ..core.scenario import Scenario
 from ..interfaces import CLOCK, MEASUREMENT_TOPICS, TARGET_POSITION, VELOCITY_COMMAND
 
-__all__ = ['ReplayNode', 'REPLAY_PARAMETERS', 'REPLAYED_TOPICS', 'main']
+__all__ = ['ReplayNode', 'REPLAY_PARAMETERS', 'REPLAYED_TOPICS', 'controller_config_from_file',
+           'main', 'offline_main']
 
 _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
@@ -237,17 +251,100 @@ USAGE = usage_text(
     'replay BAG',
     'Republish the measurements and targets of a recorded run with their timing, scaled\n'
     'by rate, or on sim time (publish_clock) in lockstep with the controller; optionally\n'
-    'record the commands received back.  Exits after the last sample.',
+    'record the commands received back.  Exits after the last sample.\n'
+    'replay BAG --offline [--params-file FILE | --scenario FILE]: the regression check\n'
+    'without ROS (replay BAG --offline --help).',
     REPLAY_PARAMETERS, (VELOCITY_COMMAND,), REPLAYED_TOPICS + (CLOCK,))
+
+#: Sections of a ROS parameter file that configure the controller, in the order they
+#: apply (a node's own section overrides the wildcard).
+_PARAMS_SECTIONS = ('/**', '**', 'antisway_controller', '/antisway_controller')
+_LAW_PARAMETERS = {spec.name for spec in CONTROLLER_PARAMETERS}
+
+
+def controller_config_from_file(path: str) -> ControllerConfig:
+    """
+    Return the law's configuration from a controller parameter file (ROS YAML).
+
+    Takes the ``ros__parameters`` of the ``/**`` and ``antisway_controller`` sections
+    (the node's own over the wildcard); the node's other parameters (timeouts,
+    ``use_sim_time``) are not the law's and are left out.  Raises ParameterError naming
+    the file and the problem.
+    """
+    try:
+        with open(path, encoding='utf-8') as stream:
+            document = yaml.safe_load(stream)
+    except OSError as err:
+        raise ParameterError(f'{path}: cannot read parameter file ({err.strerror})') from None
+    except yaml.YAMLError:
+        raise ParameterError(f'{path}: not valid YAML') from None
+    if not isinstance(document, dict):
+        raise ParameterError(f'{path}: not a ROS parameter file (expected '
+                             'antisway_controller: ros__parameters: ...)')
+    sections = [document[key] for key in _PARAMS_SECTIONS if key in document]
+    if not sections:
+        raise ParameterError(f'{path}: no antisway_controller or /** section (has: '
+                             f'{", ".join(map(str, document)) or "nothing"})')
+    values = {}
+    for section in sections:
+        parameters = section.get('ros__parameters') if isinstance(section, dict) else None
+        if not isinstance(parameters, dict):
+            raise ParameterError(f'{path}: a section without a ros__parameters mapping')
+        values.update({k: v for k, v in parameters.items() if k in _LAW_PARAMETERS})
+    try:
+        return ControllerConfig.from_mapping(values)
+    except ParameterError as err:
+        raise ParameterError(f'{path}: {err}') from None
+
+
+def _tolerance(text: str) -> float:
+    value = float(text)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f'must be a finite number >= 0, got {text}')
+    return value
+
+
+def offline_main(args) -> int:
+    """Run ``replay BAG --offline ...`` (``args`` without the program name); return the status."""
+    parser = argparse.ArgumentParser(
+        prog='replay', description='Offline regression check, no ROS: feed the measurements '
+        'and targets of a recorded run into a fresh control law and compare its commands '
+        'with the recorded ones.  Exit status 0: identical, 1: they differ, 2: bad input.')
+    parser.add_argument('bag', metavar='BAG', help='bag folder of the recorded run')
+    parser.add_argument('--offline', action='store_true', required=True,
+                        help='replay through the law here instead of to a controller node')
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument('--params-file', metavar='FILE', help='controller parameter file '
+                        '(ROS YAML, e.g. config/controller.yaml) of the law under test')
+    source.add_argument('--scenario', metavar='FILE', help='scenario file whose controller '
+                        'section configures the law (what the demo ran with)')
+    parser.add_argument('--tolerance', type=_tolerance, default=1e-9, metavar='MPS',
+                        help='largest |difference| counted as equal, m/s (default 1e-9)')
+    options = parser.parse_args(args)
+    try:
+        if options.params_file:
+            config = controller_config_from_file(options.params_file)
+        elif options.scenario:
+            config = Scenario.load(options.scenario).controller
+        else:
+            config = ControllerConfig()
+        report = replay_offline(options.bag, config, tolerance_mps=options.tolerance)
+    except AntiswayError as err:
+        print(f'error: {err}', file=sys.stderr)
+        return EXIT_CONFIG_ERROR
+    print(f'{options.bag}: {report.summary()}')
+    return 0 if report.identical else 1
 
 
 def main(args=None) -> int:
     """Replay the bag given as first argument until its end or Ctrl-C; return the status."""
     argv = list(sys.argv if args is None else args)
+    user_args = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    if '--offline' in user_args:
+        return offline_main(user_args)
     if wants_help(argv):
         print(USAGE)
         return 0
-    user_args = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
     overrides = [Parameter('bag', value=user_args[0])] if user_args else []
     node = None
     try:
