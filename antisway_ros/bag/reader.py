@@ -290,9 +290,12 @@ def run_series(bag: RecordedBag, *, v_max_mps: float,
     ``t`` and the plant arrays come from the true-state topic (header stamps, s; joints
     trolley, hoist, sway).  Command, mode, target and the controller state are held:
     sample k gets the last message received before sample k+1 was received, which is
-    the command computed from sample k (RunSeries holds it from t[k] to t[k+1]).  Before
-    the first message: command 0, mode '', target and state NaN.  ``v_max_mps`` and
-    ``g_mps2`` are not in the bag: pass the controller's and the plant's.
+    the command computed from sample k (RunSeries holds it from t[k] to t[k+1]).  The
+    target is the one the law reports in that controller state (the target topic,
+    held the same way, without a recorded state): on sim time a target sent during a
+    lockstep run is received at the clock of the sample before the one that takes it.
+    Before the first message: command 0, mode '', target and state NaN.  ``v_max_mps``
+    and ``g_mps2`` are not in the bag: pass the controller's and the plant's.
 
     Raises BagError if the bag was read without one of RUN_TOPICS or has no true state.
     """
@@ -330,9 +333,13 @@ def run_series(bag: RecordedBag, *, v_max_mps: float,
         state_vectors = np.full((len(states), len(STATE_FIELDS)), np.nan)
     controller_state = {name: state_vectors[:, STATE_FIELDS.index(name)]
                         for name in ('psi', 'phi', 'switch_line_phi', 'braking_point_m')}
+    if CONTROLLER_STATE.name in bag.messages:
+        target = state_vectors[:, STATE_FIELDS.index('target_position_m')]
+    else:
+        target = held(TARGET_POSITION, lambda msg: msg.data, np.nan)
     return RunSeries(
         t=t, **columns,
         command_mps=held(VELOCITY_COMMAND, lambda msg: msg.data, 0.0),
         mode=held(CONTROLLER_MODE, lambda msg: msg.data, ''),
-        target_position_m=held(TARGET_POSITION, lambda msg: msg.data, np.nan),
+        target_position_m=target,
         g_mps2=g_mps2, v_max_mps=v_max_mps, **controller_state)
