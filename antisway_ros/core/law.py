@@ -69,6 +69,9 @@ SHORT_MOVE_CRUISE = 0.3
 #: Distance to the target, in v_level tau0, beyond which braking cannot be due yet (the
 #: braking travel is about 1.2 there, twice that with the worst sway).
 BRAKING_HORIZON = 4.0
+#: A last switch whose residual is this small lands on the target: no other plan is
+#: sought (phase-plane radius).
+LANDING_RADIUS = 0.05
 #: Settling manoeuvres (sway braked out, position corrected) allowed per target.
 MAX_CORRECTIONS = 3
 #: Largest residual (phase-plane radius) a last switch may leave; a worse one means the
@@ -225,6 +228,7 @@ class AntiSwayController:
         self._level = 0.0          # velocity level held from now on (+-v_level or 0), m/s
         self._position = math.nan  # last trolley position, m
         self._velocity = 0.0       # last trolley velocity, m/s
+        self._settling = 0.0       # |speed| the drive model still has, m/s
         self._missing_since: Optional[float] = None
         self._last_output = ControlOutput(0.0, Mode.IDLE)
 
@@ -274,6 +278,7 @@ class AntiSwayController:
             a, lag = cfg.drive_accel_limit_mps2, cfg.drive_lag_s
             owed = hold_deficit(a, lag, self._ref, self._velocity, self._command)
             self._ref, vel_pred = hold(a, lag, self._ref, self._velocity, self._command, dt)
+            self._settling = abs(vel_pred)  # the model's speed: noise-free, unlike a sample
             owed -= hold_deficit(a, lag, self._ref, vel_pred, self._command)
             v_mean = self._command - owed / dt
         self._t_prev = t
@@ -435,7 +440,9 @@ class AntiSwayController:
             when = self._due(ahead, step)
             if when is not None:
                 self._mode, switch, line_kind = Mode.BRAKING, (-1.0, when), 'braking'
-                move.plan = None
+                # The braking point came from this very plan: it seeds the braking.
+                plan = move.brake_plan
+                move.plan = None if plan is None else (plan[0] - step, plan[1])
         level, when = switch
         set_point = self._timed_set_point(move, level, None if when is None else when / step,
                                           step * tau0)
@@ -617,29 +624,13 @@ class AntiSwayController:
             return 1.0, None
         if not cfg.drive_compensation:
             return self._relay('start', st, drive, step), 0.0
-        if st.level == -1.0:
-            # On the last arc: reach cruise at the moment of the best last switch.
-            when, residual = drive.best_final_switch(st, 1.0, FINAL_SWITCH_RADIUS)
-            if residual <= FINAL_SWITCH_RADIUS:
-                at = self._due(when, step)
-                if at is None:
-                    return -1.0, None
-                if residual <= cfg.cruise_tolerance:
-                    self._mode = Mode.CRUISE
-                move.plan = None
-                return 1.0, at
+        decision = self._terminal(move, st, drive, step, 1.0)
+        if decision is None:
             return self._relay('start', st, drive, step), 0.0
-        if st.level == 1.0:
-            plan = drive.two_switch_plan(st, -1.0, 1.0, guess=move.plan)
-            if plan is not None:
-                move.plan = (plan[0] - step, plan[1])
-                at = self._due(plan[0], step)
-                if at is None:
-                    return 1.0, None
-                move.plan = None
-                return -1.0, at
-        move.plan = None
-        return self._relay('start', st, drive, step), 0.0
+        level, at, residual = decision
+        if level == 1.0 and at is not None and residual <= cfg.cruise_tolerance:
+            self._mode = Mode.CRUISE
+        return level, at
 
     def _decide_braking(self, move: _Move, st: PhaseState, drive: DrivePhase,
                         step: float) -> Tuple[float, Optional[float]]:
@@ -651,25 +642,47 @@ class AntiSwayController:
                 self._mode = Mode.SETTLED
                 return 0.0, 0.0
             return self._relay('braking', st, drive, step), 0.0
-        if st.level in (1.0, -1.0):
-            # On the last arc: stop at the moment of the best last switch.
-            when, residual = drive.best_final_switch(st, 0.0, FINAL_SWITCH_RADIUS)
+        decision = self._terminal(move, st, drive, step, 0.0)
+        if decision is None:
+            return self._relay('braking', st, drive, step), 0.0
+        level, at, _ = decision
+        if level == 0.0:
+            self._mode = Mode.SETTLED
+        return level, at
+
+    def _terminal(self, move: _Move, st: PhaseState, drive: DrivePhase, step: float,
+                  final: float) -> Optional[Tuple[float, Optional[float], float]]:
+        """
+        Decide from the terminal plans of a phase ending at level ``final``.
+
+        Two candidates: the last switch to ``final`` from the current arc (its best
+        moment), and the two-switch plan through the other level.  The one that ends
+        the phase sooner wins; a last arc that clearly lands (small residual, within
+        half a period) is taken without solving the plan.  Returns (level to hold, time
+        into this sample to switch or None, residual of a last switch), or None when
+        neither exists (the relay decides).
+        """
+        c = st.level
+        if c == 0.0:
+            return None
+        last = None
+        if c != final:
+            when, residual = drive.best_final_switch(st, final, FINAL_SWITCH_RADIUS)
             if residual <= FINAL_SWITCH_RADIUS:
-                at = self._due(when, step)
-                if at is None:
-                    return st.level, None
-                self._mode = Mode.SETTLED
-                return 0.0, at
-            plan = drive.two_switch_plan(st, -st.level, 0.0, guess=move.plan)
-            if plan is not None:
-                move.plan = (plan[0] - step, plan[1])
-                at = self._due(plan[0], step)
-                if at is None:
-                    return st.level, None
-                move.plan = None
-                return -st.level, at
+                last = (when, residual)
+        plan = None
+        if -c != final and not (last is not None and last[1] <= LANDING_RADIUS
+                                and last[0] <= math.pi):
+            plan = drive.two_switch_plan(st, -c, final, guess=move.plan)
+        if plan is not None and (last is None or plan[0] + plan[1] < last[0]):
+            at = self._due(plan[0], step)
+            move.plan = (plan[0] - step, plan[1]) if at is None else None
+            return (c, None, math.nan) if at is None else (-c, at, math.nan)
         move.plan = None
-        return self._relay('braking', st, drive, step), 0.0
+        if last is None:
+            return None
+        at = self._due(last[0], step)
+        return (c, None, last[1]) if at is None else (final, at, last[1])
 
     def _settle(self, move: _Move, set_point: float = 0.0) -> ControlOutput:
         """
@@ -692,7 +705,9 @@ class AntiSwayController:
                 return self._decide()
             return ControlOutput(set_point, Mode.IDLE)
         error = move.target_m - self._position
-        drive_at_rest = abs(self._velocity) < 0.02 * move.level_mps and self._ref == 0.0
+        # The drive has stopped when its ramp is at 0 and its lag has decayed: a
+        # manoeuvre started earlier would see the stop's own transient as sway.
+        drive_at_rest = self._ref == 0.0 and self._settling < 0.002 * move.level_mps
         if drive_at_rest and move.corrections < MAX_CORRECTIONS:
             tau0 = math.sqrt(self._cable.length / cfg.g_mps2)
             amplitude = self._sway_amplitude_m(tau0)

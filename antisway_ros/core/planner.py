@@ -157,6 +157,16 @@ class DrivePhase:
         s = self.switch(s, final)
         return dist - hold_deficit(self.accel, self.lag, s.ref, s.vel, final)
 
+    def longest_arc(self) -> float:
+        """
+        Return the longest arc a plan may hold, tau0.
+
+        Half a period for an ideal drive (Pontryagin); a drive still ramping through a
+        reversal stretches the arc by the reversal's duration.
+        """
+        reversal = 0.0 if math.isinf(self.accel) else 2.0 / self.accel
+        return math.pi + 0.5 + reversal + 8.0 * self.lag
+
     def settle_time(self, s: PhaseState) -> float:
         """Time until the drive has (practically) settled at the held command."""
         ramp = 0.0 if math.isinf(self.accel) else abs(s.level - s.ref) / self.accel
@@ -173,8 +183,9 @@ class DrivePhase:
         """
         Solve hold(current, tau1), hold(second, tau2), switch to final -> zero residual.
 
-        Returns (tau1, tau2) with tau1 >= -0.05 and 0 <= tau2 <= pi + 0.5, or None when
-        no such plan exists from this state (the relay then decides).  Newton starts
+        Returns (tau1, tau2) with tau1 >= -0.05 and 0 <= tau2 <= the longest last arc
+        (:meth:`longest_arc`), or None when no such plan exists from this state (the
+        relay then decides).  Newton starts
         from ``guess`` (the previous sample's plan), else from the ideal geometry, else
         from the best point of a coarse grid: a slow drive moves the solution far from
         the ideal one.
@@ -213,7 +224,7 @@ class DrivePhase:
             return None
         f = self.run(s, levels, x, final).zc
         if abs(f) > 1e-8 or not (-0.05 <= x[0] <= max_first) or not (
-                0.0 <= x[1] <= math.pi + 0.5):
+                0.0 <= x[1] <= self.longest_arc()):
             return None
         return x[0], x[1]
 
@@ -249,7 +260,7 @@ class DrivePhase:
             q = complex(c1 + x, sign * math.sqrt(h2))
             t1 = clockwise_angle(p, q, c1)
             t2 = clockwise_angle(q, final, c2) if abs(q - final) > 1e-12 else 0.0
-            if t2 <= math.pi + 0.5 and (best is None or t1 + t2 < best[0] + best[1]):
+            if t2 <= self.longest_arc() and (best is None or t1 + t2 < best[0] + best[1]):
                 best = (t1, t2)
         return best
 
