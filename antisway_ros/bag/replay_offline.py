@@ -42,7 +42,7 @@ since a recorder on sim time may stamp a command with the next sample's clock).
 from dataclasses import dataclass
 import math
 from pathlib import Path
-from typing import Sequence, Tuple, Union
+from typing import List, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -55,7 +55,7 @@ from ..interfaces import CONTROLLER_STATE, MEASUREMENT_TOPICS, TARGET_POSITION
 from ..interfaces import VELOCITY_COMMAND
 
 __all__ = ['ReplayReport', 'compare_commands', 'pair_commands', 'replay_offline',
-           'REPLAY_TOPICS']
+           'REPLAY_TOPICS', 'target_steps']
 
 #: Topics the offline replay reads.
 REPLAY_TOPICS = MEASUREMENT_TOPICS + (TARGET_POSITION, VELOCITY_COMMAND)
@@ -184,6 +184,33 @@ def pair_commands(steps_ns: Sequence[int], commands: Sequence[Tuple[int, object]
     return values[_pair(steps_ns, commands)]
 
 
+def target_steps(bag: RecordedBag, steps_ns: Sequence[int]) -> List[int]:
+    """
+    Return for each target of ``bag``, in order, the index of the step that takes it.
+
+    ``steps_ns`` are the times of the law's steps (ns, increasing); ``len(steps_ns)``
+    means after the last step.  The rule is the module's: the first step after the
+    target's receive time, or the step at that very time if the controller state
+    recorded for it (when the bag was read with it) already reports the target.
+    """
+    states = bag.messages.get(CONTROLLER_STATE.name)
+    state_at = _pair(steps_ns, states) if states is not None else np.full(len(steps_ns), -1)
+
+    def reported(k: int, target_m: float) -> bool:
+        if state_at[k] < 0:
+            return True
+        vector = states[state_at[k]][1].data
+        return len(vector) == len(STATE_FIELDS) and vector[_TARGET_FIELD] == target_m
+
+    taken, k = [], 0
+    for log_time, msg in bag[TARGET_POSITION]:
+        while k < len(steps_ns) and (steps_ns[k] < log_time or (
+                steps_ns[k] == log_time and not reported(k, msg.data))):
+            k += 1
+        taken.append(k)
+    return taken
+
+
 def _sample_usable(values, config: ControllerConfig) -> bool:
     if not all(math.isfinite(v) for v in values):
         return False
@@ -213,21 +240,11 @@ def replay_offline(bag: Union[RecordedBag, str, Path], config: ControllerConfig,
             continue
         steps.append(max(log_time for log_time, _ in sample.messages.values()))
         samples.append(Measurements(**dict(zip(_FIELDS, values))))
-    states = bag.messages.get(CONTROLLER_STATE.name)
-    state_at = _pair(steps, states) if states is not None else np.full(len(steps), -1)
-
-    def taken_at(k: int, target_m: float) -> bool:
-        if state_at[k] < 0:
-            return True
-        reported = states[state_at[k]][1].data
-        return len(reported) == len(STATE_FIELDS) and reported[_TARGET_FIELD] == target_m
-
-    targets = list(bag[TARGET_POSITION])
+    targets = list(zip(target_steps(bag, steps), bag[TARGET_POSITION]))
     offline = []
     for k, (step_ns, measurements) in enumerate(zip(steps, samples)):
-        while targets and (targets[0][0] < step_ns or (
-                targets[0][0] == step_ns and taken_at(k, targets[0][1].data))):
-            log_time, msg = targets.pop(0)
+        while targets and targets[0][0] == k:
+            _, (log_time, msg) = targets.pop(0)
             try:
                 law.set_target(msg.data, log_time * 1e-9)
             except ParameterError:

@@ -24,7 +24,10 @@ Replay a recorded run's measurements and targets to a controller.
   answered a complete sample with its command, as with the simulated gantry; after
   ``lockstep_timeout_s`` of wall time without an answer the replay goes on.
 
-The recorded bytes are published as they are.  With ``record_commands:=DIR`` the
+A target goes out just before the sample whose step took it in the recorded run (on
+sim time a target received during sample k was taken at step k+1; see
+:func:`antisway_ros.bag.replay_offline.target_steps`).  The recorded bytes are
+published as they are.  With ``record_commands:=DIR`` the
 commands received back are written into a bag there, stamped with the playback time
 (the recording's clock), for ``antisway_ros.bag.replay_offline.compare_commands``.
 The node finishes after the last sample; ``main`` then exits.
@@ -38,7 +41,7 @@ exits 0 when they are identical, 1 when not, 2 on bad input.
 """
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 import signal
 import sys
@@ -51,6 +54,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from rclpy.signals import install_signal_handlers, SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -59,13 +63,14 @@ import yaml
 from .ros_common import declare_parameter_table, EXIT_CONFIG_ERROR, message_class
 from .ros_common import qos_profile, usage_text, wants_help
 from ..bag.reader import read_bag, resolve_topic, sample_sets
-from ..bag.replay_offline import replay_offline
+from ..bag.replay_offline import replay_offline, target_steps
 from ..bag.writer import BagWriter
 from ..core.config import CONTROLLER_PARAMETERS, ControllerConfig
 from ..core.errors import AntiswayError, ParameterError
 from ..core.params import ParamSpec
 from ..core.scenario import Scenario
-from ..interfaces import CLOCK, MEASUREMENT_TOPICS, TARGET_POSITION, VELOCITY_COMMAND
+from ..interfaces import CLOCK, CONTROLLER_STATE, MEASUREMENT_TOPICS, TARGET_POSITION
+from ..interfaces import VELOCITY_COMMAND
 
 __all__ = ['ReplayNode', 'REPLAY_PARAMETERS', 'REPLAYED_TOPICS', 'controller_config_from_file',
            'main', 'offline_main']
@@ -99,15 +104,27 @@ class _Step:
     awaits_command: bool
 
 
+def _decoded(bag, specs):
+    """Return the bag (read raw) with the messages of ``specs`` deserialised."""
+    return replace(bag, messages={
+        spec.name: [(t, deserialize_message(data, message_class(spec))) for t, data in bag[spec]]
+        for spec in specs if spec.name in bag.messages})
+
+
 def _playlist(bag) -> List[_Step]:
-    targets = [_Step(t, ((TARGET_POSITION.name, data),), False)
-               for t, data in bag[TARGET_POSITION]]
-    samples = [_Step(s.time_ns, tuple((spec.name, s.messages[spec.name][1])
-                                      for spec in MEASUREMENT_TOPICS
-                                      if spec.name in s.messages), s.complete)
-               for s in sample_sets(bag, MEASUREMENT_TOPICS)]
-    # A target goes out before a sample of the same time: the law takes it up there.
-    return sorted(targets + samples, key=lambda step: (step.time_ns, step.awaits_command))
+    sets = sample_sets(bag, MEASUREMENT_TOPICS)
+    samples = [(s.time_ns, 1, _Step(s.time_ns, tuple((spec.name, s.messages[spec.name][1])
+                                                     for spec in MEASUREMENT_TOPICS
+                                                     if spec.name in s.messages), s.complete))
+               for s in sets]
+    # A target goes out before the sample whose step took it in the recorded run
+    # (replay_offline.target_steps): before a sample of its own time, or after it.
+    steps_ns = [max(t for t, _ in s.messages.values()) for s in sets if s.complete]
+    taken = target_steps(_decoded(bag, (TARGET_POSITION, CONTROLLER_STATE)), steps_ns)
+    targets = [(t, 0 if k < len(steps_ns) and steps_ns[k] == t else 2,
+                _Step(t, ((TARGET_POSITION.name, data),), False))
+               for k, (t, data) in zip(taken, bag[TARGET_POSITION])]
+    return [step for *_, step in sorted(targets + samples, key=lambda item: item[:2])]
 
 
 class ReplayNode(Node):
@@ -118,7 +135,7 @@ class ReplayNode(Node):
         values = declare_parameter_table(self, REPLAY_PARAMETERS)
         if not values['bag']:
             raise AntiswayError('replay: no bag given (ros2 run antisway_ros replay BAG)')
-        bag = read_bag(values['bag'], REPLAYED_TOPICS, raw=True)
+        bag = read_bag(values['bag'], REPLAYED_TOPICS, raw=True, optional=(CONTROLLER_STATE,))
         self._steps = _playlist(bag)
         if not self._steps:
             raise AntiswayError(f'{bag.path}: no measurements to replay')
