@@ -20,12 +20,13 @@ import multiprocessing
 import os
 from pathlib import Path
 import platform
+import subprocess
 from typing import Callable, Iterable, List, Optional, Sequence
 
 import numpy as np
 
 __all__ = ['BenchSettings', 'DEFAULT_SCENARIO', 'Pool', 'machine_info', 'percentile_summary',
-           'finite_or_none']
+           'finite_or_none', 'source_version']
 
 #: The reference move of the benchmark (20 m, 1 m/s, 10 m cable, default drive, noise).
 DEFAULT_SCENARIO = (Path(__file__).resolve().parents[2] / 'config' / 'scenarios'
@@ -174,6 +175,24 @@ def percentile_summary(values: Iterable[float], scale: float = 1.0) -> dict:
                    p99=float(np.percentile(good, 99)), max=float(np.max(good)),
                    min=float(np.min(good)), mean=float(np.mean(good)))
     return out
+
+
+def source_version() -> dict:
+    """Return the git commit of the code measured and whether the core differs from it."""
+    root = Path(__file__).resolve().parents[2]
+
+    def git(*args) -> Optional[str]:
+        try:
+            done = subprocess.run(['git', '-C', str(root), *args], capture_output=True,
+                                  text=True, timeout=10, check=True)
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return done.stdout.strip()
+
+    commit = git('rev-parse', 'HEAD')
+    changed = git('status', '--porcelain', '--', 'antisway_ros/core')
+    return {'commit': commit or 'unknown',
+            'core_modified': None if changed is None else bool(changed)}
 
 
 def machine_info() -> dict:

@@ -15,6 +15,8 @@
 
 from typing import Dict, List
 
+import numpy as np
+
 from .alternatives import method, METHOD_KEYS
 from .optimality import LINES, PAPER_CLAIM
 
@@ -52,6 +54,7 @@ def _header(results: dict, plot_dir: str) -> List[str]:
     meta = results['meta']
     m = meta['machine']
     s = meta['settings']
+    src = meta['source']
     return [
         '# Benchmarks',
         '',
@@ -60,6 +63,8 @@ def _header(results: dict, plot_dir: str) -> List[str]:
         f"on {meta['date']}: profile **{s['profile']}**, seed {s['seed']}, "
         f"{s['workers']} worker process(es), {meta['runtime_s']:.0f} s in all "
         f"({', '.join(f'{k} {v:.0f} s' for k, v in meta['section_runtime_s'].items())}). "
+        f"Code: commit `{src['commit'][:12]}`"
+        + (' with uncommitted changes in the core' if src['core_modified'] else '') + '. '
         f'Raw results: [`{plot_dir}/results.json`]({plot_dir}/results.json). '
         'Benchmarks measure and report; nothing here is asserted, and CI times nothing.',
         '',
@@ -191,11 +196,15 @@ def _optimality(opt: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[s
                     + [LINES[k][2] + ' (τ0)' for k in LINES], rows)
     rows = []
     for mode in ('start', 'braking'):
-        for r in opt['near_nominal'][mode]:
+        near = opt['near_nominal'][mode]
+        # Seven of the sweep's points here; all of them in the JSON and the plot.
+        shown = sorted({int(round(i)) for i in np.linspace(0, len(near) - 1, 7)}) if near else []
+        for r in (near[i] for i in shown):
             rows.append([mode, f"({r['psi0']:g}, {r['phi0']:+.2f})", _f(r['t_min'], '.3f')]
                         + [_f(r[k + '_excess_pct'], '+.1f', unit=' %') for k in LINES])
     lines += ['Through the nominal manoeuvres with an initial sway (the load at a turning '
-              'point, displaced by φ0 Vmax τ0: ψ0 kept, φ0 varied):', '']
+              'point, displaced by φ0 Vmax τ0: ψ0 kept, φ0 varied; every point in the plot '
+              'and the JSON):', '']
     lines += _table(['target', '(ψ0, φ0)', 'LP minimum (τ0)'] + [LINES[k][2] for k in LINES],
                     rows)
     share = {mode: opt['summary'][mode]['pwl_dead_zone']['within_paper_claim_share']

@@ -24,7 +24,7 @@ from typing import Callable, Dict, List, Union
 import yaml
 
 from .alternatives import plot_alternatives, run_alternatives
-from .common import BenchSettings, machine_info, Pool
+from .common import BenchSettings, machine_info, Pool, source_version
 from .compute import bag_throughput, simulator_speed, time_law_steps
 from .optimality import plot_optimality, run_optimality
 from .report import render_markdown
@@ -88,7 +88,7 @@ def run_benchmarks(settings: BenchSettings, scenario_path: Union[str, Path],
     results: Dict[str, dict] = {'meta': {
         'date': datetime.datetime.now().astimezone().isoformat(timespec='seconds'),
         'settings': settings.as_dict(), 'reference_scenario': str(scenario_path),
-        'machine': machine_info()}}
+        'machine': machine_info(), 'source': source_version()}}
     section_s: Dict[str, float] = {}
 
     def timed(name: str, fn, *args):
