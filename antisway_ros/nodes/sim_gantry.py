@@ -35,14 +35,17 @@ Timing modes
   plant advances with the held command.  The first sample waits (at most that long)
   until a controller is matched.  A sample a dropout left incomplete is answered by
   no command (the controller steps complete samples only): the plant advances after
-  one executor turn (a guard condition), holding the last command, so a dropout costs
-  no timeout.  A command that comes meanwhile, the controller's stop after
-  ``measurement_timeout_s`` without the angle, is held from the next advance on; when
-  it falls within a sample of its check time on sim time depends on message timing,
-  so the stop is the one part of a dropout run that may differ by a sample from run to
-  run.  Everything happens in callbacks (command subscription, wall timers, the guard
-  condition), so it works in one executor with the controller as well as across
-  processes.
+  two executor turns (a guard condition), holding the last command, so a dropout costs
+  no timeout.  In the first turn every node in the executor takes the sample, whatever
+  order the executor serves the nodes in; after one turn the next sample's ``/clock``
+  could replace this one's in a node's clock queue (depth 1) before the node read it,
+  and a recorder would stamp the sample a period late.  A command that comes
+  meanwhile, the controller's stop after ``measurement_timeout_s`` without the angle,
+  is held from the next advance on; when it falls within a sample of its check time
+  on sim time depends on message timing, so the stop is the one part of a dropout run
+  that may differ by a sample from run to run.  Everything happens in callbacks
+  (command subscription, wall timers, the guard condition), so it works in one
+  executor with the controller as well as across processes.
 * Sim time, paced (``use_sim_clock: true, lockstep: false``): a wall timer advancing
   ``real_time_factor`` simulated seconds per wall second, publishing ``/clock``.
 
@@ -83,6 +86,8 @@ __all__ = ['SimGantryNode', 'PARAMETERS', 'PLANT_PARAMETER_SPECS', 'main',
 _WARN_PERIOD_S = 1.0
 #: Poll period, s of wall time, of the lockstep start (waiting for the controller).
 _START_DELAY_S = 0.01
+#: Lockstep: executor turns an incomplete sample stays out before the next (module notes).
+_TURNS_PER_INCOMPLETE_SAMPLE = 2
 
 
 def _fixed(specs, prefix=''):
@@ -193,7 +198,8 @@ class SimGantryNode(Node):
             self._start_timer = self.create_timer(_START_DELAY_S, self._on_start, clock=wall)
             self._watchdog = self.create_timer(self._timeout_s, self._on_watchdog, clock=wall,
                                                autostart=False)
-            self._go_on = self.create_guard_condition(self._advance_and_publish)
+            self._go_on = self.create_guard_condition(self._on_go_on)
+            self._turns_left = 0
         else:
             wall_period = self._period_s / (values['real_time_factor'] if self._sim_clock
                                             else 1.0)
@@ -254,6 +260,13 @@ class SimGantryNode(Node):
                 throttle_duration_sec=_WARN_PERIOD_S)
             self._advance_and_publish()
 
+    def _on_go_on(self) -> None:
+        self._turns_left -= 1
+        if self._turns_left > 0:
+            self._go_on.trigger()
+        else:
+            self._advance_and_publish()
+
     def _on_tick(self) -> None:
         if self._samples:
             self._advance()
@@ -300,8 +313,8 @@ class SimGantryNode(Node):
             self._awaiting = True
             self._watchdog.reset()
         elif self._lockstep:
-            # No command answers an incomplete sample: go on after one executor turn,
-            # which lets the controller take this sample's clock first.
+            # No command answers an incomplete sample: go on by itself (module notes).
+            self._turns_left = _TURNS_PER_INCOMPLETE_SAMPLE
             self._go_on.trigger()
 
     @staticmethod
