@@ -20,7 +20,7 @@ Messages are taken from the middleware as serialised CDR (``raw`` subscriptions)
 written as they are, stamped with the receive time on the node clock (sim time with
 ``use_sim_time``): nothing is deserialised in the receive path.  Ctrl-C and SIGTERM
 close the bag; a SIGKILL loses at most the last ``flush_period_s`` (see
-``antisway_ros.bag.writer``).
+``antisway_ros.bag.writer``).  ``compression:=zstd`` compresses the MCAP chunks.
 """
 
 import dataclasses
