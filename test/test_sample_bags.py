@@ -21,7 +21,8 @@ node received, and the controller parameters of the run.  The expectations are t
 reports and the commands recorded from the controller node.
 
 These bags are regression data: a change of the law that changes its commands makes
-the offline replay differ.  If the change is intended, regenerate them with
+the offline replay differ, and a change of a metric's definition makes the stored live
+metrics differ from the analysis.  If the change is intended, regenerate them with
 tools/record_samples (and look at what changed).
 """
 
