@@ -105,12 +105,18 @@ def test_new_target_behind_brakes_to_rest_and_goes_back():
     assert record.metrics.residual_sway_m < 0.02
 
 
-def test_paper_law_on_an_ideal_drive_settles():
-    # The paper's relay as published (no compensation) is right for the drive it assumes.
+def test_paper_law_on_an_ideal_drive_starts_in_the_minimum_time_and_stops():
+    # The paper's relay as published (no compensation) is right for the drive it assumes:
+    # the start takes acos(1/4) + acos(7/8) tau0 to within a sample, and braking ends
+    # in the dead zone near the target (the relay samples at 100 Hz: a few cm).
     record = run(20.0, drive=DriveModel(lag_s=0.0, accel_limit_mps2=math.inf),
                  drive_compensation=False, duration=30.0)
-    assert record.metrics.settled
-    assert record.metrics.transfer_time_s <= 1.05 * bound_s(20.0, 1.0, 10.0)
+    tau0 = math.sqrt(10.0 / G)
+    assert record.metrics.start_phase_s == pytest.approx(
+        (math.acos(0.25) + math.acos(0.875)) * tau0, abs=0.02)
+    assert record.series.mode[-1] == 'settled'
+    assert record.metrics.position_error_m < 0.05
+    assert record.metrics.residual_sway_m < 0.05
 
 
 def test_piecewise_linear_lines_also_meet_the_bounds():

@@ -623,6 +623,11 @@ class AntiSwayController:
             self._mode = Mode.CRUISE
             return 1.0, None
         if not cfg.drive_compensation:
+            # The paper's dead zone: within the tolerance of (1, 0), on whichever arc, the
+            # start is over.
+            if abs(st.point - 1.0) <= cfg.cruise_tolerance:
+                self._mode = Mode.CRUISE
+                return 1.0, 0.0
             return self._relay('start', st, drive, step), 0.0
         decision = self._terminal(move, st, drive, step, 1.0)
         if decision is None:
@@ -708,7 +713,8 @@ class AntiSwayController:
         # The drive has stopped when its ramp is at 0 and its lag has decayed: a
         # manoeuvre started earlier would see the stop's own transient as sway.
         drive_at_rest = self._ref == 0.0 and self._settling < 0.002 * move.level_mps
-        if drive_at_rest and move.corrections < MAX_CORRECTIONS:
+        # The paper's law as published ends in its dead zone; the corrections are ours.
+        if drive_at_rest and move.corrections < MAX_CORRECTIONS and cfg.drive_compensation:
             tau0 = math.sqrt(self._cable.length / cfg.g_mps2)
             amplitude = self._sway_amplitude_m(tau0)
             if amplitude > 2.0 * cfg.dead_zone_sway_m:

@@ -25,7 +25,9 @@ Definitions (all from the time series; units in the names):
   to the end.
 * **residual_sway_m** — sway amplitude after the stop: the largest amplitude
   ``A = sqrt((L sin theta)^2 + (L theta' / omega)^2)`` (the pendulum's energy as a load
-  displacement) from 1 s after the last stop command to the end.
+  displacement) once the trolley is at rest for good (command 0 and |V| <= 0.1 % of
+  Vmax to the end; a slow drive is still stopping for a while after its last command);
+  NaN if it never comes to rest.
 * **position_error_m** — |trolley position - target| at the end of the run.
 * **switch_count** — reversals of the command sign (+v to -v or back).
 * **bound_s** — THEORY.md's time of the 3-phase motion, ``D/Vmax + 2.0215 tau0``, the
@@ -162,14 +164,11 @@ def compute_metrics(series: RunSeries,
         k_set = int(bad[-1]) + 1
     settled = k_set < len(t)
     transfer = float(t[k_set] - t0) if settled else math.nan
-    moving = series.command_mps != 0.0
-    nz = np.nonzero(moving)[0]
-    if len(nz) and nz[-1] + 1 < len(t):
-        t_stop = t[nz[-1] + 1]
-        tail = t >= t_stop + 1.0
-        residual = float(np.max(amp[tail])) if tail.any() else math.nan
-    else:
-        residual = math.nan
+    at_rest = (series.command_mps == 0.0) & (
+        np.abs(series.trolley_velocity_mps) <= 0.001 * series.v_max_mps)
+    moving = np.nonzero(~at_rest)[0]
+    k_rest = 0 if len(moving) == 0 else int(moving[-1]) + 1
+    residual = float(np.max(amp[k_rest:])) if k_rest < len(t) else math.nan
     signs = np.sign(series.command_mps[series.command_mps != 0.0])
     switches = int(np.count_nonzero(np.diff(signs) != 0)) if len(signs) > 1 else 0
     tau0 = math.sqrt(series.cable_length_m[k0] / series.g_mps2)
