@@ -25,8 +25,10 @@ OMEGA = math.sqrt(G / L)
 
 def series(*, amplitude_m=0.01, stop_s=12.0, target=10.0, end_x=10.0, command_flip=False):
     """
-    A trolley that moves 0 -> end_x at 1 m/s from t = 1 s, then rests; after the stop the
-    load swings freely with the given amplitude (small angle, theta = A sin(w t) / L).
+    Return a run whose answers are known.
+
+    The trolley moves 0 -> end_x at 1 m/s from t = 1 s, then rests; from stop_s the load
+    swings freely with the given amplitude (small angle, theta = A sin(w t) / L).
     """
     t = np.arange(0.0, 20.0, 0.01)
     x = np.clip(t - 1.0, 0.0, end_x)
