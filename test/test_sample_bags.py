@@ -130,10 +130,6 @@ def test_offline_replay_of_the_dropout_is_identical_up_to_the_dropout(bags):
     np.testing.assert_array_equal(report.replayed_mps[before], report.recorded_mps[before])
 
 
-@pytest.mark.xfail(strict=True, reason='after a dropout the controller node steps every '
-                   'sample with the velocity, position and cable readings of the sample '
-                   'before (its sample assembly pairs the returning angle with the '
-                   'readings left from the incomplete sample); the offline replay does not')
 def test_offline_replay_of_the_dropout_is_identical_after_it_too(bags):
     report, _ = dropout_replay(bags)
     assert report.identical, report.summary()

@@ -103,6 +103,9 @@ class ControllerNode(Node):
         self._fresh: List[bool] = [False] * count    # accepted in this sample
         self._incomplete_samples = 0
         self._last_accepted_ns: List[Optional[int]] = [None] * count
+        self._arrival_ns: List[int] = [0] * count    # clock time of each fresh reading
+        self._last_step_ns: Optional[int] = None
+        self._period_ns = math.nan                   # running estimate of the sample period
         self._rejected: List[int] = [0] * count
         self._rejected_reported = 0
         self._watch_since_ns: Optional[int] = None
@@ -213,15 +216,37 @@ class ControllerNode(Node):
                 f'{interfaces.MEASUREMENT_TOPICS[index].name}: {problem} rejected '
                 f'({self._rejected[index]} so far)', throttle_duration_sec=_WARN_PERIOD_S)
             return
+        now = self._now_ns()
         self._latest[index] = value
         self._fresh[index] = True
-        self._last_accepted_ns[index] = self._now_ns()
+        self._arrival_ns[index] = now
+        self._last_accepted_ns[index] = now
         if all(self._fresh):
+            # One sample's readings arrive together.  After a topic fell silent the
+            # others' readings of an earlier sample may still be waiting: the returning
+            # reading must not complete them, so readings older than half a sample
+            # period are dropped and the sample waits for their fresh successors.
+            if math.isfinite(self._period_ns):
+                oldest_ok = now - 0.5 * self._period_ns
+                old = [i for i in range(len(self._fresh)) if self._arrival_ns[i] < oldest_ok]
+                if old:
+                    for i in old:
+                        self._fresh[i] = self._seen[i] = False
+                    return
             self._step()
 
     # -- the law -----------------------------------------------------------------------
     def _step(self) -> None:
-        t = self._now_ns() * 1e-9
+        now = self._now_ns()
+        t = now * 1e-9
+        if self._last_step_ns is not None and now > self._last_step_ns:
+            interval = now - self._last_step_ns
+            # A step after a gap says nothing about the period: keep the estimate.
+            if math.isnan(self._period_ns):
+                self._period_ns = float(interval)
+            elif interval < 3.0 * self._period_ns:
+                self._period_ns += 0.1 * (interval - self._period_ns)
+        self._last_step_ns = now
         self._new_sample()
         if self._stale:
             self.get_logger().info(f'measurements back on every topic at t = {t:.3f} s; '
@@ -275,6 +300,8 @@ class ControllerNode(Node):
                                     f'{self._timeout_ns * 1e-9:g} s on {", ".join(stale)}; '
                                     'drive stopped (fault)')
             if newly_stale:
+                # Command 0 and the mode; no state message: one state per step, so a
+                # recording pairs states with the samples they answered.
                 self._command_mps = 0.0
                 self._command_pub.publish(Float64(data=0.0))
                 self._publish_mode(Mode.FAULT.value)
