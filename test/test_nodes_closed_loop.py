@@ -111,7 +111,7 @@ def test_demo_default_scenario_exists():
 
 def test_demo_prints_the_summary_as_json(tmp_path, capsys):
     path = scenario_file(tmp_path, 'short', [(0.0, 6.0)], duration_s=15.0)
-    assert demo_main(['--scenario', str(path), '--json', '--hold', '1.0']) == 0
+    assert demo_main(['--scenario', str(path), '--json', '--hold', '1.0', '--no-record']) == 0
     report = json.loads(capsys.readouterr().out)
     assert report['scenario'] == 'short' and report['settled'] is True
     assert report['position_error_m'] < 0.01

@@ -60,10 +60,17 @@ class Operator(Node):
 
     def on_state(self, msg):
         self.state = msg
+        self._note_move_start()
 
     def on_mode(self, msg):
         self.mode = msg.data
-        if self.move_started_s is None and msg.data != 'idle':
+        self._note_move_start()
+
+    def _note_move_start(self):
+        # The mode may leave 'idle' before the first true state has arrived: the move's
+        # sim time starts with the first state seen after it.
+        if (self.move_started_s is None and self.mode not in (None, 'idle')
+                and self.state is not None):
             self.move_started_s = self.sim_time_s
 
     @property
@@ -140,11 +147,12 @@ def test_controller_and_sim_gantry_processes_complete_a_move(tmp_path):
         spin_until(arrived_or_out_of_time, 'arrival at the target')
         assert operator.move_started_s is not None   # it did move there, from x = 0
     finally:
-        for process, _ in processes:
+        codes = []
+        # One at a time, as an operator would: two DDS participants tearing down at
+        # the same instant is not what this test is about.
+        for process, stderr in processes:
             if process.poll() is None:
                 process.send_signal(signal.SIGINT)
-        codes = []
-        for process, stderr in processes:
             try:
                 codes.append(process.wait(timeout=EXIT_TIMEOUT_S))
             except subprocess.TimeoutExpired:

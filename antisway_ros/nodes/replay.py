@@ -384,7 +384,7 @@ def main(args=None) -> int:
             executor.spin_until_future_complete(node.finished)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except rclpy_implementation.RCLError:
+    except (rclpy_implementation.RCLError, RuntimeError):
         # A signal shut the context down while the executor built its wait set.
         if rclpy.ok():
             raise

@@ -212,9 +212,10 @@ def run_node(make_node: Callable[[], Node], usage: str,
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except _RCLError:
+    except (_RCLError, RuntimeError):
         # rclpy's signal handler shuts the context down from its own thread; caught while
-        # the executor builds its wait set, that surfaces as an RCLError: a normal stop.
+        # the executor builds its wait set or takes a message, that surfaces as an
+        # RCLError or a RuntimeError from the bindings: a normal stop.
         if rclpy.ok():
             raise
     except AntiswayError as err:
