@@ -401,8 +401,12 @@ def _compute(comp: dict) -> List[str]:
             'is sent once at the start (the core run sends it at 0.5 s).', '']
         rows = []
         for label, key in (('one process, one executor', 'in_process'),
+                           ('one process, with the recorder in the same executor',
+                            'in_process_recording'),
                            ('two processes, DDS', 'across_processes')):
-            r = ros[key]
+            r = ros.get(key)
+            if r is None:
+                continue
             a, b = r['in_node_latency_us'], r['loop_latency_us']
             rows.append([label, _f(a.get('median'), '.0f'), _f(a.get('p99'), '.0f'),
                          _f(b.get('median'), '.0f'), _f(b.get('p99'), '.0f'),

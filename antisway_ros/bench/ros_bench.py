@@ -178,10 +178,15 @@ def _speed(sim, period_s: float) -> dict:
             'simulated_s': simulated}
 
 
-def _in_process(scenario_path: str, target_m: float, samples: int) -> dict:
+def _in_process(scenario_path: str, target_m: float, samples: int,
+                record: bool = False) -> dict:
+    """Run controller + gantry in one executor (with the recorder if ``record``)."""
+    import tempfile
+
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
 
     controller_cls, sim_cls = _node_classes()
     ctx = Context()
@@ -195,6 +200,14 @@ def _in_process(scenario_path: str, target_m: float, samples: int) -> dict:
         nodes.append(_target_node(ctx, target_m))
         sim = sim_cls(context=ctx, parameter_overrides=_sim_overrides(scenario_path))
         nodes.append(sim)
+        if record:
+            # The recorder in the control loop's own executor: the worst case for the
+            # loop (in a deployment it is a process of its own).
+            from ..nodes.recorder import RecorderNode
+            out_dir = tempfile.mkdtemp(prefix='antisway_bench_bag_')
+            nodes.append(RecorderNode(context=ctx, parameter_overrides=[
+                Parameter('use_sim_time', value=True),
+                Parameter('output_dir', value=out_dir)]))
         for node in nodes:
             executor.add_node(node)
         deadline = time.monotonic() + RUN_DEADLINE_S
@@ -288,6 +301,7 @@ def run_ros_benchmarks(scenario_path: str, samples: int) -> dict:
         'ros_domain_id': os.environ.get('ROS_DOMAIN_ID'),
         'rmw_implementation': os.environ.get('RMW_IMPLEMENTATION', 'default (Fast DDS)'),
         'in_process': _in_process(scenario_path, target_m, samples),
+        'in_process_recording': _in_process(scenario_path, target_m, samples, record=True),
         'across_processes': _across_processes(scenario_path, target_m, samples),
     }
 
