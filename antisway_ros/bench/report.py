@@ -250,11 +250,10 @@ def _alternatives(alt: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List
         f"within {1000 * sc['position_tolerance_m']:g} mm of it, at rest, with sway amplitude "
         f"below {1000 * sc['sway_tolerance_m']:g} mm; the bound is D/Vmax + 2.0215 τ0 (the "
         'three-phase motion, THEORY.md §4); max sway |L sin θ| after the target; residual '
-        "sway = largest amplitude A = sqrt((L sin θ)² + (L θ'/ω)²) from 1 s after the last "
-        'stop command (`Metrics.residual_sway_m`); sway at rest = largest amplitude once '
-        "the trolley is at rest for good (command 0, |V| ≤ 0.1 % Vmax to the end; the bench's "
-        'own measure, which waits for a slow drive to finish stopping); position error at '
-        "the end; switches = reversals of the command's sign.", '']
+        "sway = largest amplitude A = sqrt((L sin θ)² + (L θ'/ω)²) once the trolley is at "
+        'rest for good (command 0, |V| ≤ 0.1 % Vmax to the end: `Metrics.residual_sway_m`; '
+        "the column sway at rest is the bench's own computation of the same, a cross-check); "
+        "position error at the end; switches = reversals of the command's sign.", '']
     rows = []
     for r in alt['rows']:
         rows.append([r['label'], 'yes' if r['settled'] else '**no**', _f(r['transfer_time_s']),
@@ -306,10 +305,8 @@ def _robustness(rob: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[s
         "plant's drive, as a scenario file does by default) and *mismatched* (the "
         'controller keeps its default 50 ms / 3 m/s² model; dashed lines); the shapers use '
         'no drive model. The transfer-time excess is over D/Vmax + 2.0215 τ0 at the initial '
-        'cable length. Breaks are judged on the sway at rest rather than on '
-        '`Metrics.residual_sway_m`, whose window opens 1 s after the last stop command: '
-        'with a slow drive (0.3 s lag, 1 m/s² ramp) the stop is still under way then and '
-        'its end still changes the sway.', '']
+        'cable length. The sway at rest is the largest amplitude once the trolley is at '
+        'rest for good, as `Metrics.residual_sway_m` defines it.', '']
     header = ['sweep'] + [method(k).label for k in METHOD_KEYS]
     rows = []
     for sweep in rob['sweeps']:
