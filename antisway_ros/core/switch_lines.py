@@ -40,9 +40,9 @@ start, 1 for braking; in physical units ``|L theta| = 2 Vmax sqrt(L/g)`` and
 ``Vmax sqrt(L/g)``) and an inclined central part through the target.  The central slope
 ``k`` is chosen so that the line passes through the exact line's switch point of the
 nominal manoeuvre (start from rest, braking from cruise): those two manoeuvres are then
-exactly time-optimal, and the line errs only away from them.  For ``R = H`` the nominal
-switch point is ``(psi_T -+ H/4... )`` (start: (3/4, sqrt(15)/4), so ``k = sqrt(15)``;
-braking: (3/4, -sqrt(15)/4), so ``k = sqrt(15)/3``).
+exactly time-optimal, and the line errs only away from them (BENCHMARKS.md measures how
+much).  The nominal switch points are (3/4, sqrt(15)/4) for the start, so
+``k = sqrt(15)``, and (3/4, -sqrt(15)/4) for braking, so ``k = sqrt(15)/3``.
 """
 
 from dataclasses import dataclass
