@@ -208,3 +208,23 @@ def test_sway_left_by_a_wrong_cable_reading_is_braked_out_at_the_target():
     assert 'braking' in modes[first_stop:]          # a settling manoeuvre followed
     assert record.metrics.settled
     assert record.metrics.residual_sway_m < 0.02 and record.metrics.position_error_m < 0.01
+
+
+def test_stop_cancels_the_move_and_brakes_to_rest_without_sway():
+    law = AntiSwayController(ControllerConfig())
+    plant = GantryPlant(PlantConfig(sensors=QUIET), seed=0)
+    law.set_target(30.0)
+    t, out = 0.0, None
+    for k in range(1500):
+        if k == 600:               # in cruise, 6 s into a 30 m move
+            assert out.mode is Mode.CRUISE
+            law.stop()
+        out = law.step(plant.measure(), t)
+        plant.advance(out.velocity_command_mps, 0.01)
+        t += 0.01
+    state = plant.state
+    assert out.mode is Mode.IDLE and math.isnan(out.target_position_m)
+    assert state.trolley_position_m < 10.0                 # it did not go on to 30 m
+    assert abs(state.trolley_velocity_mps) < 1e-3
+    assert math.hypot(10.0 * state.sway_angle_rad,
+                      10.0 * state.sway_rate_radps / math.sqrt(G / 10.0)) < 0.02
