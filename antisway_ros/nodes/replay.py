@@ -43,25 +43,20 @@ exits 0 when they are identical, 1 when not, 2 on bad input.
 import argparse
 from dataclasses import dataclass, replace
 import math
-import signal
 import sys
 from typing import List, Optional, Tuple
 
 from builtin_interfaces.msg import Time
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
-from rclpy.signals import install_signal_handlers, SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 import yaml
 
 from .ros_common import declare_parameter_table, EXIT_CONFIG_ERROR, message_class
-from .ros_common import qos_profile, usage_text, wants_help
+from .ros_common import qos_profile, run_node, usage_text, wants_help
 from ..bag.reader import read_bag, resolve_topic, sample_sets
 from ..bag.replay_offline import replay_offline, target_steps
 from ..bag.writer import BagWriter
@@ -75,7 +70,6 @@ from ..interfaces import VELOCITY_COMMAND
 __all__ = ['ReplayNode', 'REPLAY_PARAMETERS', 'REPLAYED_TOPICS', 'controller_config_from_file',
            'main', 'offline_main']
 
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 #: What a replay publishes from the bag.
 REPLAYED_TOPICS = MEASUREMENT_TOPICS + (TARGET_POSITION,)
@@ -363,39 +357,8 @@ def main(args=None) -> int:
         print(USAGE)
         return 0
     overrides = [Parameter('bag', value=user_args[0])] if user_args else []
-    node = None
-    try:
-        # A Ctrl-C while node and executor are built would leave the command bag open
-        # with no node to close it, or a half-built executor: until both exist, a stop
-        # signal is only noted, and rclpy's handlers are installed after.
-        stop_signals = []
-        previous = {signum: signal.signal(signum, lambda signum, _: stop_signals.append(signum))
-                    for signum in _STOP_SIGNALS}
-        try:
-            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-            node = ReplayNode(parameter_overrides=overrides)
-            executor = SingleThreadedExecutor()
-            executor.add_node(node)
-        finally:
-            for signum, handler in previous.items():
-                signal.signal(signum, handler)
-            install_signal_handlers(SignalHandlerOptions.ALL)
-        if not stop_signals:
-            executor.spin_until_future_complete(node.finished)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (rclpy_implementation.RCLError, RuntimeError):
-        # A signal shut the context down while the executor built its wait set.
-        if rclpy.ok():
-            raise
-    except AntiswayError as err:
-        print(f'error: {err}', file=sys.stderr)
-        return EXIT_CONFIG_ERROR
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(lambda: ReplayNode(parameter_overrides=overrides), USAGE, argv,
+                    until=lambda node: node.finished)
 
 
 if __name__ == '__main__':

@@ -20,6 +20,7 @@ into rclpy objects, so every node declares its parameters and topics the same wa
 """
 
 import importlib
+import signal
 import sys
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
@@ -27,11 +28,13 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import install_signal_handlers, SignalHandlerOptions
+from rclpy.task import Future
 
 from ..core.errors import AntiswayError, ParameterError
 from ..core.params import check_mapping, ParamSpec
@@ -44,6 +47,7 @@ __all__ = ['qos_profile', 'message_class', 'allowed_text', 'parameter_descriptor
 #: Exit status of a node whose parameters are invalid at start-up.
 EXIT_CONFIG_ERROR = 2
 _RCLError = rclpy_implementation.RCLError
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 #: The Measurements field carried by each topic of interfaces.MEASUREMENT_TOPICS, in order.
 MEASUREMENT_FIELDS = ('sway_angle_rad', 'trolley_velocity_mps', 'trolley_position_m',
@@ -192,24 +196,43 @@ def wants_help(args: Sequence[str]) -> bool:
 
 
 def run_node(make_node: Callable[[], Node], usage: str,
-             args: Optional[Sequence[str]] = None) -> int:
+             args: Optional[Sequence[str]] = None, *,
+             until: Optional[Callable[[Node], Future]] = None) -> int:
     """
     Run one node until Ctrl-C or shutdown; the body of every node's ``main()``.
 
     ``args`` is a full command line like ``sys.argv`` (the default), program name
     first.  ``-h``/``--help`` prints ``usage`` and returns 0 without starting ROS.  Invalid
     parameters are reported on stderr in one line (status EXIT_CONFIG_ERROR); Ctrl-C
-    ends with status 0 and no traceback.
+    and SIGTERM end with status 0 and no traceback.  ``until(node)`` may return a future
+    whose completion also ends the run (the replay ends with its bag).
     """
     argv = list(sys.argv if args is None else args)
     if wants_help(argv):
         print(usage)
         return 0
-    rclpy.init(args=argv)
     node = None
     try:
-        node = make_node()
-        rclpy.spin(node)
+        # A stop signal while the node and executor are built would leave them half made
+        # (a recorder's bag open with no node to close it): until both exist a signal is
+        # only noted, and rclpy's handlers are installed after.
+        stop_signals = []
+        previous = {signum: signal.signal(signum, lambda signum, _: stop_signals.append(signum))
+                    for signum in _STOP_SIGNALS}
+        try:
+            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+            node = make_node()
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+        finally:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
+            install_signal_handlers(SignalHandlerOptions.ALL)
+        if not stop_signals:
+            if until is None:
+                executor.spin()
+            else:
+                executor.spin_until_future_complete(until(node))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (_RCLError, RuntimeError):
