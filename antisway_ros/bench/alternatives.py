@@ -32,7 +32,7 @@ from typing import Callable, Dict, List
 
 import numpy as np
 
-from .common import finite_or_none
+from .common import finite_or_none, run_fields
 from ..core.config import ControllerConfig
 from ..core.law import AntiSwayController
 from ..core.metrics import sway_amplitude
@@ -158,20 +158,10 @@ def _row(result: dict) -> dict:
     m = result['metrics']
     return {
         'method': result['method'], 'label': method(result['method']).label,
-        'settled': bool(m['settled']),
-        'transfer_time_s': finite_or_none(m['transfer_time_s']),
-        'bound_s': finite_or_none(m['bound_s']),
-        'excess_over_bound_pct': finite_or_none(100.0 * m['excess_over_bound']),
+        **run_fields(result),
         'zv_time_s': finite_or_none(m['zv_time_s']),
-        'max_sway_m': finite_or_none(m['max_sway_m']),
-        'residual_sway_m': finite_or_none(m['residual_sway_m']),
-        'position_error_m': finite_or_none(m['position_error_m']),
-        'switch_count': int(m['switch_count']),
-        'final_amplitude_m': finite_or_none(result['final_amplitude_m']),
-        'sway_at_rest_m': finite_or_none(result['sway_at_rest_m']),
         'start_phase_s': finite_or_none(m['start_phase_s']),
         'braking_phase_s': finite_or_none(m['braking_phase_s']),
-        'wall_s': result['wall_s'],
     }
 
 

@@ -161,6 +161,24 @@ def finite_or_none(value) -> Optional[float]:
     return v if math.isfinite(v) else None
 
 
+def run_fields(raw: dict) -> dict:
+    """Return the JSON fields every benchmark row of a simulated run reports (strict JSON)."""
+    m = raw['metrics']
+    return {
+        'settled': bool(m['settled']),
+        'transfer_time_s': finite_or_none(m['transfer_time_s']),
+        'bound_s': finite_or_none(m['bound_s']),
+        'excess_over_bound_pct': finite_or_none(100.0 * m['excess_over_bound']),
+        'max_sway_m': finite_or_none(m['max_sway_m']),
+        'residual_sway_m': finite_or_none(m['residual_sway_m']),
+        'position_error_m': finite_or_none(m['position_error_m']),
+        'switch_count': int(m['switch_count']),
+        'final_amplitude_m': finite_or_none(raw['final_amplitude_m']),
+        'sway_at_rest_m': finite_or_none(raw['sway_at_rest_m']),
+        'wall_s': raw['wall_s'],
+    }
+
+
 def percentile_summary(values: Iterable[float], scale: float = 1.0) -> dict:
     """
     Return count, median, p95, p99, max and min of the finite values, times ``scale``.

@@ -41,7 +41,7 @@ from typing import Callable, Dict, List, Optional, Tuple
 import numpy as np
 
 from .alternatives import LAW_KEYS, method, METHOD_KEYS, METHODS, run_case
-from .common import finite_or_none
+from .common import finite_or_none, run_fields
 
 __all__ = ['Sweep', 'SWEEPS', 'BREAK_SWAY_M', 'case_scenario', 'run_robustness',
            'plot_robustness', 'sweep_values']
@@ -191,21 +191,7 @@ def _broken(raw: dict) -> bool:
 
 
 def _result(raw: dict) -> dict:
-    m = raw['metrics']
-    return {
-        'settled': bool(m['settled']), 'broken': _broken(raw),
-        'sway_at_rest_m': finite_or_none(raw['sway_at_rest_m']),
-        'transfer_time_s': finite_or_none(m['transfer_time_s']),
-        'bound_s': finite_or_none(m['bound_s']),
-        'excess_over_bound_pct': finite_or_none(100.0 * m['excess_over_bound']),
-        'max_sway_m': finite_or_none(m['max_sway_m']),
-        'residual_sway_m': finite_or_none(m['residual_sway_m']),
-        'position_error_m': finite_or_none(m['position_error_m']),
-        'switch_count': int(m['switch_count']),
-        'final_amplitude_m': finite_or_none(raw['final_amplitude_m']),
-        'duration_s': raw['simulated_s'],
-        'wall_s': raw['wall_s'],
-    }
+    return {**run_fields(raw), 'broken': _broken(raw), 'duration_s': raw['simulated_s']}
 
 
 def _cost(job) -> float:
