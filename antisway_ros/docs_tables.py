@@ -93,7 +93,7 @@ def parameter_file(node_name: str, specs, header: str) -> str:
         if isinstance(value, bool):
             value = 'true' if value else 'false'
         elif isinstance(value, float):
-            value = repr(value)
+            value = '.inf' if math.isinf(value) else repr(value)  # YAML's spelling
         elif isinstance(value, str):
             value = f"'{value}'"
         lines.append(f'    {s.name}: {value}')

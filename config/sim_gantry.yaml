@@ -56,6 +56,9 @@ sim_gantry:
     # Ramp-generator acceleration limit (.inf = ideal).
     # allowed: (0, 1e+06] m/s^2; read-only at run time
     drive.accel_limit_mps2: 3.0
+    # Ramp-generator jerk limit of an S-curve drive (.inf = linear ramp).
+    # allowed: (0, 1e+06] m/s^3; read-only at run time
+    drive.jerk_limit_mps3: .inf
     # Largest speed the drive accepts.
     # allowed: (0, 100] m/s; read-only at run time
     drive.velocity_limit_mps: 5.0

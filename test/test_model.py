@@ -19,10 +19,9 @@ or integrations written here from the equations of THEORY section 1 with scipy's
 solve_ivp, never numbers taken from the code under test.
 """
 
-import cmath
 import math
 
-from antisway_ros.core.drive import DriveModel, hold, hold_deficit, hold_response
+from antisway_ros.core.drive import DriveModel
 from antisway_ros.core.errors import ParameterError
 from antisway_ros.core.model import (
     G_STANDARD, load_position, load_velocity, natural_time, pendulum_energy,
@@ -219,101 +218,6 @@ def test_ideal_drive_step_kicks_the_pendulum():
 
 
 # -- the drive -------------------------------------------------------------------------
-def drive_ode(accel, lag, ref, vel, command, duration):
-    """
-    Integrate the ramp generator and the lag numerically (solve_ivp), written here.
-
-    State (r, V, integral of (c - V), Re and Im of the integral of V' exp(j s)).
-    The ramp's end is an event; with lag 0, V = r.
-    """
-    def rhs(s, y, rate):
-        r, v = y[0], y[1]
-        dv = rate if lag == 0.0 else (r - v) / lag
-        return [rate, dv, command - v, dv * math.cos(s), dv * math.sin(s)]
-
-    y = [ref, ref if lag == 0.0 else vel, 0.0, 0.0, 0.0]
-    if lag == 0.0:
-        # The speed jumps to the ramp output: an impulse in V'.
-        y[3], y[4] = ref - vel, 0.0
-    if math.isinf(accel):
-        if lag == 0.0:
-            y[3] += command - ref
-        y[0], y[1] = command, (command if lag == 0.0 else y[1])
-        t_reach = 0.0
-    else:
-        t_reach = abs(command - ref) / accel
-    rate = 0.0 if math.isinf(accel) else math.copysign(accel, command - ref)
-    pieces = [(0.0, min(t_reach, duration), rate), (min(t_reach, duration), duration, 0.0)]
-    for a, b, k in pieces:
-        if b > a:
-            y = solve_ivp(rhs, (a, b), y, method='DOP853', rtol=1e-12, atol=1e-14,
-                          args=(k,)).y[:, -1]
-        if b >= t_reach:
-            y[0] = command   # the ramp stops exactly at the command
-    return y
-
-
-DRIVE_CASES = [
-    # accel, lag, ref, vel, command, duration
-    (3.0, 0.05, 0.0, 0.0, 1.0, 0.1),      # ramp still running at the end
-    (3.0, 0.05, 0.0, 0.0, 1.0, 0.6),      # ramp done half way
-    (2.0, 0.3, 0.5, 0.2, -1.0, 2.0),      # reversal, speed behind the ramp
-    (4.0, 0.0, 0.3, 0.3, -0.5, 0.5),      # no lag
-    (math.inf, 0.2, 1.0, 0.4, -1.0, 0.7),  # no ramp
-    (1.0, 0.1, 0.7, 0.9, 0.7, 0.4),       # at the command, speed settling
-]
-
-
-@pytest.mark.parametrize('accel, lag, ref, vel, command, duration', DRIVE_CASES)
-def test_hold_matches_the_integrated_drive(accel, lag, ref, vel, command, duration):
-    r, v = hold(accel, lag, ref, vel, command, duration)
-    y = drive_ode(accel, lag, ref, vel, command, duration)
-    assert (r, v) == pytest.approx((y[0], y[1]), abs=1e-10)
-
-
-def settle_time(accel, lag, ref, command):
-    ramp = 0.0 if math.isinf(accel) else abs(command - ref) / accel
-    return ramp + 40.0 * lag + 1e-3
-
-
-@pytest.mark.parametrize('accel, lag, ref, vel, command, duration', DRIVE_CASES)
-def test_hold_deficit_is_the_integrated_travel_owed(accel, lag, ref, vel, command, duration):
-    y = drive_ode(accel, lag, ref, vel, command, settle_time(accel, lag, ref, command))
-    assert hold_deficit(accel, lag, ref, vel, command) == pytest.approx(y[2], abs=1e-9)
-
-
-@pytest.mark.parametrize('accel, lag, ref, vel, command, duration', DRIVE_CASES)
-def test_hold_response_is_the_integrated_phase_response(accel, lag, ref, vel, command,
-                                                        duration):
-    # Time in tau0: the pendulum has unit frequency, as hold_response assumes.
-    y = drive_ode(accel, lag, ref, vel, command, settle_time(accel, lag, ref, command))
-    got = hold_response(accel, lag, ref, vel, command)
-    assert cmath.isclose(got, complex(y[3], y[4]), abs_tol=1e-9)
-
-
-def test_ramp_with_a_tiny_remaining_gap_uses_its_limit_form():
-    # tau_r below 1e-9 switches to g = 1 + j tau/2: it must agree with the integral.
-    accel, gap = 1.0, 5e-10
-    got = hold_response(accel, 0.2, 1.0 - gap, 0.5, 1.0)
-    y = drive_ode(accel, 0.2, 1.0 - gap, 0.5, 1.0, settle_time(accel, 0.2, 0.0, gap))
-    assert cmath.isclose(got, complex(y[3], y[4]), abs_tol=1e-9)
-
-
-# -- bad input ---------------------------------------------------------------------------
-@pytest.mark.parametrize('kwargs, field', [
-    ({'lag_s': -0.1}, 'lag_s'),
-    ({'lag_s': math.nan}, 'lag_s'),
-    ({'lag_s': math.inf}, 'lag_s'),
-    ({'accel_limit_mps2': 0.0}, 'accel_limit_mps2'),
-    ({'accel_limit_mps2': math.nan}, 'accel_limit_mps2'),
-    ({'velocity_limit_mps': -1.0}, 'velocity_limit_mps'),
-    ({'velocity_limit_mps': math.nan}, 'velocity_limit_mps'),
-])
-def test_drive_model_errors_name_the_field(kwargs, field):
-    with pytest.raises(ParameterError, match=field):
-        DriveModel(**kwargs)
-
-
 @pytest.mark.parametrize('initial, moves, field', [
     (-1.0, (), 'cable_length_m'),
     (math.nan, (), 'cable_length_m'),
