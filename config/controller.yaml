@@ -72,14 +72,40 @@ antisway_controller:
     # sqrt(g/L).
     # allowed: [0.2, 20]
     observer_bandwidth: 2.0
-    # How long the law bridges missing or non-finite measurements by prediction
-    # before it stops the drive.
-    # allowed: [0, 5] s
-    max_missing_s: 0.1
-    # A measurement topic with no accepted reading for this long stops the drive
-    # (command 0, mode fault).
+    # Jerk limit of the drive's ramp generator (S-curve drives; .inf = linear ramp).
+    # allowed: (0, 1e+06] m/s^3
+    drive_jerk_limit_mps3: .inf
+    # A measurement with no accepted reading for this long (or for 3 of its own
+    # periods, if longer), beyond its latency, is a fault: the drive is stopped.
     # allowed: (0, 10] s; read-only at run time
     measurement_timeout_s: 0.2
+    # Latency of the sway-angle readings (subtracted from their stamps; 0 when the
+    # sensor stamps its readings).
+    # allowed: [0, 1] s
+    angle_latency_s: 0.0
+    # Latency of the trolley-velocity readings.
+    # allowed: [0, 1] s
+    velocity_latency_s: 0.0
+    # Latency of the trolley-position readings.
+    # allowed: [0, 1] s
+    position_latency_s: 0.0
+    # Latency of the cable-length readings.
+    # allowed: [0, 1] s
+    cable_latency_s: 0.0
+    # Largest plausible sway angle; a reading beyond it is rejected.
+    # allowed: (0, 1.5] rad
+    max_sway_angle_rad: 0.6
+    # Plausible trolley positions: the rail [rail_min_m, rail_max_m] widened by
+    # this.
+    # allowed: [0, 100] m
+    position_margin_m: 0.5
+    # Fastest plausible change of the cable length.
+    # allowed: (0, 100] m/s
+    max_hoist_speed_mps: 2.0
+    # After a fault clears, resume the move by itself (for simulation); false = the
+    # drive stays stopped until reset_fault.
+    # allowed: true or false
+    auto_resume: false
     # Rate of the status report on /diagnostics.
     # allowed: (0, 100] Hz; read-only at run time
     diagnostics_rate_hz: 1.0

@@ -14,8 +14,8 @@
 """
 Sensor dropouts: the plant's silent angle sensor, in the core and on ROS.
 
-Expectations come from the dropout's own numbers (which samples it covers), the law's
-``max_missing_s`` and the controller node's ``measurement_timeout_s``, kinematics of an
+Expectations come from the dropout's own numbers (which samples it covers), the
+``measurement_timeout_s`` of the law's sample gate, kinematics of an
 ideal drive, and a plant without the dropout drawing the same noise.
 """
 
@@ -24,12 +24,12 @@ import time
 
 from antisway_ros import interfaces
 from antisway_ros.cli.demo import run_in_process
+from antisway_ros.core.config import CONTROLLER_PARAMETERS
 from antisway_ros.core.errors import ParameterError, ScenarioError
 from antisway_ros.core.law import Mode
 from antisway_ros.core.plant import Dropout, GantryPlant, PlantConfig
 from antisway_ros.core.scenario import Scenario
 from antisway_ros.core.simulator import run_scenario
-from antisway_ros.nodes.controller import NODE_PARAMETERS
 from antisway_ros.nodes.ros_common import qos_profile
 from antisway_ros.nodes.sim_gantry import SimGantryNode
 import numpy as np
@@ -46,7 +46,7 @@ import yaml
 
 PERIOD_S = 0.01
 SAFETY_NET_S = 60.0  # wall time against a hung run, not a timing check
-MEASUREMENT_TIMEOUT_S = next(p.default for p in NODE_PARAMETERS
+MEASUREMENT_TIMEOUT_S = next(p.default for p in CONTROLLER_PARAMETERS
                              if p.name == 'measurement_timeout_s')
 
 
@@ -115,21 +115,23 @@ def dropout_scenario(start_s=None, duration_s=0.4, **controller):
         'controller': {'v_max_mps': 1.0, **controller}})
 
 
-def test_the_law_bridges_max_missing_s_then_stops_the_drive_and_resumes_to_the_target():
-    # max_missing_s off the sample grid: which sample is the first one stopped is then
+def test_the_law_holds_the_last_angle_then_faults_and_with_auto_resume_goes_on():
+    # The timeout off the sample grid: which sample is the first one stopped is then
     # not a matter of rounding.
-    start, duration, bridge = 4.0, 0.4, 0.105
-    run = run_scenario(dropout_scenario(start, duration, max_missing_s=bridge))
+    start, duration, timeout = 4.0, 0.4, 0.105
+    run = run_scenario(dropout_scenario(start, duration, measurement_timeout_s=timeout,
+                                        auto_resume=True))
     s = run.series
     covered = (s.t >= start - 1e-9) & (s.t < start + duration - 1e-9)
     assert np.count_nonzero(covered) == 40
-    # Cruising when the angle goes; predicted through the first max_missing_s ...
-    bridged = covered & (s.t <= start + bridge + 1e-9)
+    # Cruising when the angle goes; its last reading is used, by its age, for the
+    # timeout after it was taken (a period before the dropout) ...
+    bridged = covered & (s.t <= start - PERIOD_S + timeout + 1e-9)
     assert set(s.mode[bridged]) == {'cruise'}
     assert np.all(s.command_mps[bridged] == 1.0)
     # ... then the drive is stopped (command 0, mode fault) until the angle is back.
     stopped = covered & ~bridged
-    assert np.count_nonzero(stopped) == 29
+    assert np.count_nonzero(stopped) == 30
     assert set(s.mode[stopped]) == {Mode.FAULT.value}
     assert np.all(s.command_mps[stopped] == 0.0)
     after = np.nonzero(s.t >= start + duration - 1e-9)[0]
@@ -144,8 +146,16 @@ def test_the_law_bridges_max_missing_s_then_stops_the_drive_and_resumes_to_the_t
     assert Mode.FAULT.value not in set(run_scenario(dropout_scenario()).series.mode)
 
 
-def test_a_dropout_shorter_than_max_missing_s_is_bridged_without_a_stop():
-    run = run_scenario(dropout_scenario(4.0, 0.05, max_missing_s=0.1))
+def test_without_auto_resume_the_fault_holds_to_the_end():
+    run = run_scenario(dropout_scenario(4.0, 0.4, measurement_timeout_s=0.1))
+    s = run.series
+    fault = np.nonzero(s.mode == Mode.FAULT.value)[0]
+    assert len(fault) and fault[-1] == len(s.t) - 1 and np.all(np.diff(fault) == 1)
+    assert np.all(s.command_mps[fault] == 0.0) and not run.metrics.settled
+
+
+def test_a_dropout_shorter_than_the_timeout_is_bridged_without_a_stop():
+    run = run_scenario(dropout_scenario(4.0, 0.05, measurement_timeout_s=0.1))
     assert Mode.FAULT.value not in set(run.series.mode)
     assert run.metrics.settled and run.metrics.position_error_m < 0.01
 
@@ -246,7 +256,7 @@ def test_the_controller_node_stops_the_drive_in_a_dropout_and_resumes_after_it(t
         'targets': [{'time_s': 0.2, 'position_m': 9.0}],
         'plant': {'cable_length_m': 6.0,
                   'dropouts': [{'start_s': start, 'duration_s': duration}]},
-        'controller': {'v_max_mps': 1.0}}))
+        'controller': {'v_max_mps': 1.0, 'auto_resume': True}}))
     ctx = Context()
     rclpy.init(context=ctx)
     try:

@@ -132,43 +132,6 @@ def sample(**values):
     return Measurements(**base)
 
 
-def test_missing_measurements_are_bridged_then_stop_the_drive():
-    law = AntiSwayController(ControllerConfig(max_missing_s=0.1))
-    plant = GantryPlant(PlantConfig(sensors=QUIET), seed=0)
-    law.set_target(20.0)
-    t = 0.0
-    for _ in range(200):               # 2 s of a good start
-        out = law.step(plant.measure(), t)
-        plant.advance(out.velocity_command_mps, 0.01)
-        t += 0.01
-    moving = out.velocity_command_mps
-    assert moving != 0.0
-    bad = [sample(sway_angle_rad=math.nan), sample(cable_length_m=math.inf),
-           sample(trolley_velocity_mps=None), sample(cable_length_m=-1.0)]
-    outputs = []
-    for k in range(20):                # 0.2 s without a usable sample
-        outputs.append(law.step(bad[k % len(bad)], t))
-        t += 0.01
-    commands = [o.velocity_command_mps for o in outputs]
-    assert all(math.isfinite(c) for c in commands)
-    assert outputs[5].mode is not Mode.FAULT          # bridged by prediction
-    assert outputs[-1].mode is Mode.FAULT and commands[-1] == 0.0
-    plant.advance(0.0, 0.2)
-    out = law.step(plant.measure(), t)                # good data again: resume the move
-    assert out.mode is not Mode.FAULT
-    for _ in range(3000):
-        t += 0.01
-        plant.advance(out.velocity_command_mps, 0.01)
-        out = law.step(plant.measure(), t)
-    assert out.mode is Mode.SETTLED
-    assert plant.state.trolley_position_m == pytest.approx(20.0, abs=0.02)
-
-
-def test_first_sample_unusable_gives_a_stopped_drive():
-    out = AntiSwayController().step(sample(sway_angle_rad=math.nan), 0.0)
-    assert out.velocity_command_mps == 0.0 and out.mode is Mode.FAULT
-
-
 @pytest.mark.parametrize('target,match', [
     (math.nan, 'finite'), (math.inf, 'finite'), (150.0, 'rail limits'), (-0.5, 'rail limits'),
     ('x', 'number')])

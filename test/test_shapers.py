@@ -217,7 +217,7 @@ def test_target_during_a_move_redirects_it_without_sway():
 
 
 def test_idle_before_a_target_and_fault_without_a_usable_sample():
-    shaper = ZVShaper(CONFIG.replaced(max_missing_s=0.1))
+    shaper = ZVShaper(CONFIG.replaced(measurement_timeout_s=0.1))
     good = Measurements(0.0, 0.0, 10.0, L_ALIGNED)
     out = shaper.step(good, 0.0)
     assert (out.mode, out.velocity_command_mps) == (Mode.IDLE, 0.0)

@@ -61,8 +61,27 @@ CONTROLLER_PARAMETERS = (
               'close to rest (sway amplitude)', 'm', 0.0, 1.0),
     ParamSpec('observer_bandwidth', 2.0, 'Sway observer poles as a multiple of the '
               "pendulum's natural frequency sqrt(g/L)", '', 0.2, 20.0),
-    ParamSpec('max_missing_s', 0.1, 'How long the law bridges missing or non-finite '
-              'measurements by prediction before it stops the drive', 's', 0.0, 5.0),
+    ParamSpec('drive_jerk_limit_mps3', math.inf, "Jerk limit of the drive's ramp generator "
+              '(S-curve drives; .inf = linear ramp)', 'm/s^3', 0.0, 1.0e6, low_open=True,
+              allow_inf=True),
+    ParamSpec('measurement_timeout_s', 0.2, 'A measurement with no accepted reading for '
+              'this long (or for 3 of its own periods, if longer), beyond its latency, is a '
+              'fault: the drive is stopped', 's', 0.0, 10.0, low_open=True, runtime=False),
+    ParamSpec('angle_latency_s', 0.0, 'Latency of the sway-angle readings (subtracted from '
+              'their stamps; 0 when the sensor stamps its readings)', 's', 0.0, 1.0),
+    ParamSpec('velocity_latency_s', 0.0, 'Latency of the trolley-velocity readings', 's',
+              0.0, 1.0),
+    ParamSpec('position_latency_s', 0.0, 'Latency of the trolley-position readings', 's',
+              0.0, 1.0),
+    ParamSpec('cable_latency_s', 0.0, 'Latency of the cable-length readings', 's', 0.0, 1.0),
+    ParamSpec('max_sway_angle_rad', 0.6, 'Largest plausible sway angle; a reading beyond it '
+              'is rejected', 'rad', 0.0, 1.5, low_open=True),
+    ParamSpec('position_margin_m', 0.5, 'Plausible trolley positions: the rail '
+              '[rail_min_m, rail_max_m] widened by this', 'm', 0.0, 100.0),
+    ParamSpec('max_hoist_speed_mps', 2.0, 'Fastest plausible change of the cable length', 'm/s',
+              0.0, 100.0, low_open=True),
+    ParamSpec('auto_resume', False, 'After a fault clears, resume the move by itself (for '
+              'simulation); false = the drive stays stopped until reset_fault'),
 )
 
 
@@ -90,7 +109,16 @@ class ControllerConfig:
     dead_zone_position_m: float = 0.005
     dead_zone_sway_m: float = 0.01
     observer_bandwidth: float = 2.0
-    max_missing_s: float = 0.1
+    drive_jerk_limit_mps3: float = math.inf
+    measurement_timeout_s: float = 0.2
+    angle_latency_s: float = 0.0
+    velocity_latency_s: float = 0.0
+    position_latency_s: float = 0.0
+    cable_latency_s: float = 0.0
+    max_sway_angle_rad: float = 0.6
+    position_margin_m: float = 0.5
+    max_hoist_speed_mps: float = 2.0
+    auto_resume: bool = False
 
     def __post_init__(self):
         values = check_mapping(CONTROLLER_PARAMETERS, asdict(self), where='controller.')

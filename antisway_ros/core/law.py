@@ -59,9 +59,12 @@ from .errors import ParameterError
 from .estimator import CableLengthFilter, SwayObserver
 from .planner import DrivePhase, PhaseState
 from .plant import Measurements
+from .sample import REQUIRED_MEASUREMENTS, Sample
+from .sample_gate import gate_settings, SampleGate
 from .switch_lines import SwitchLine
 
-__all__ = ['Mode', 'ControlOutput', 'STATE_FIELDS', 'AntiSwayController', 'Measurements']
+__all__ = ['Mode', 'ControlOutput', 'STATE_FIELDS', 'AntiSwayController', 'Measurements',
+           'Health', 'OK', 'WARN', 'ERROR']
 
 #: Cruise time, tau0, kept between start and braking of a short move: room for the
 #: braking point to absorb the drive's lag.
@@ -115,6 +118,27 @@ STATE_FIELDS = ('mode_code', 'psi', 'phi', 'switch_line_phi', 'braking_point_m',
                 'target_position_m', 'velocity_level_mps', 'velocity_command_mps')
 
 
+#: Health levels, as diagnostic_msgs/DiagnosticStatus numbers them.
+OK, WARN, ERROR = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class Health:
+    """The law's status: level (OK, WARN, ERROR), a one-line message, key values."""
+
+    level: int
+    message: str
+    values: Tuple[Tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True)
+class _Fault:
+    """A latched fault: why, and whether an operator caused it (never resumes by itself)."""
+
+    reason: str
+    operator: bool = False
+
+
 @dataclass(frozen=True)
 class ControlOutput:
     """
@@ -136,6 +160,8 @@ class ControlOutput:
         Current target, m (NaN when idle).
     velocity_level_mps : float
         Velocity level of the current move, m/s (Vmax, lower for a short move).
+    fault : str
+        Why the drive is stopped, in mode fault ('' otherwise).
 
     """
 
@@ -147,6 +173,7 @@ class ControlOutput:
     braking_point_m: float = math.nan
     target_position_m: float = math.nan
     velocity_level_mps: float = math.nan
+    fault: str = ''
 
     def state_vector(self) -> tuple:
         """Values in STATE_FIELDS order (floats), for the state topic and bags."""
@@ -212,6 +239,7 @@ class AntiSwayController:
         self._next_config = None
         self._observer.g = config.g_mps2
         self._observer.bandwidth = config.observer_bandwidth
+        self._gate.reconfigure(*gate_settings(config))
 
     def reset(self) -> None:
         """Forget all state: no target, estimator restarted, drive assumed at rest."""
@@ -231,6 +259,9 @@ class AntiSwayController:
         self._settling = 0.0       # |speed| the drive model still has, m/s
         self._missing_since: Optional[float] = None
         self._last_output = ControlOutput(0.0, Mode.IDLE)
+        self._gate = SampleGate(*gate_settings(cfg))
+        self._gate_result = None
+        self._fault: Optional[_Fault] = None
 
     # -- targets -----------------------------------------------------------------------
     def set_target(self, position_m: float, t: float = math.nan) -> None:
@@ -253,23 +284,104 @@ class AntiSwayController:
                 self._mode = Mode.BRAKING
                 self._move.plan = None
 
-    # -- the sample loop ---------------------------------------------------------------
-    def step(self, measurements: Measurements, t: float) -> ControlOutput:
-        """
-        Advance to time t (s) with one sensor sample and return the command.
+    # -- operator inputs and faults ----------------------------------------------------
+    @property
+    def fault(self) -> Optional[str]:
+        """Return the reason of the latched fault, or None."""
+        return None if self._fault is None else self._fault.reason
 
-        A sample with a non-finite value, or a cable length outside
-        [cable_min_m, cable_max_m], is not used: the law predicts over it, and after
-        ``max_missing_s`` without a good sample it commands 0 (mode fault) until good
-        samples return, then resumes the move from the measured state.
+    def emergency_stop(self, reason: str = 'emergency stop requested') -> None:
+        """Command 0 at once and latch a fault until :meth:`reset_fault` (never resumes)."""
+        self._latch_fault(reason, operator=True)
+
+    def reset_fault(self) -> Tuple[bool, str]:
         """
+        Clear a latched fault if its cause is gone; return (cleared, message).
+
+        The move the fault stopped is dropped: after a reset the crane waits for a new
+        target.  A cause still present (a measurement still stale) refuses the reset.
+        """
+        if self._fault is None:
+            return True, 'no fault to reset'
+        gate = self._gate_result
+        if gate is not None and gate.stale:
+            return False, (f'fault not reset: still no usable reading of '
+                           f'{", ".join(gate.stale)}')
+        reason = self._fault.reason
+        self._fault = None
+        self._move = None
+        self._pending_target = None
+        self._mode = Mode.IDLE
+        self._t_prev = None  # estimation restarts from the next readings
+        return True, f'fault reset ({reason})'
+
+    def health(self) -> Health:
+        """Return the law's status for diagnostics (level, message, key values)."""
+        gate = self._gate_result
+        values = [('mode', self._mode.value), ('fault', self.fault or ''),
+                  ('target_position_m', f'{self._target_or_nan():g}'),
+                  ('last_command_mps', f'{self._command:g}')]
+        for name, count in self._gate.rejected_counts().items():
+            values.append((f'rejected {name}', str(count)))
+        for name in REQUIRED_MEASUREMENTS:
+            values.append((f'rate_hz {name}', f'{self._gate.rate_hz(name):.3g}'))
+        if self._fault is not None:
+            return Health(ERROR, f'fault: {self._fault.reason}', tuple(values))
+        if gate is not None and gate.missing:
+            return Health(WARN, 'waiting for ' + ', '.join(gate.missing), tuple(values))
+        return Health(OK, f'mode {self._mode.value}', tuple(values))
+
+    def _latch_fault(self, reason: str, operator: bool = False) -> ControlOutput:
+        if self._fault is None or operator:
+            self._fault = _Fault(reason, operator)
+        self._mode = Mode.FAULT
+        self._command = self._level = 0.0
+        out = ControlOutput(0.0, Mode.FAULT, target_position_m=self._target_or_nan(),
+                            fault=self._fault.reason)
+        self._last_output = out
+        return out
+
+    # -- the sample loop ---------------------------------------------------------------
+    def step(self, sample: Sample, t: float) -> ControlOutput:
+        """
+        Advance to control time t (s) with the latest readings and return the command.
+
+        The sample gate (:mod:`antisway_ros.core.sample_gate`) checks every reading; a
+        required measurement without a usable reading beyond its staleness limit is a
+        fault: command 0, mode fault, latched until :meth:`reset_fault` (with
+        ``auto_resume`` the move resumes once readings are back).  A clock jump restarts
+        estimation and the move from the measured state.  A
+        :class:`~antisway_ros.core.plant.Measurements` is taken as readings all at t.
+        """
+        if isinstance(sample, Measurements):
+            sample = Sample.at(t, sample.sway_angle_rad, sample.trolley_velocity_mps,
+                               sample.trolley_position_m, sample.cable_length_m)
+        gate = self._gate_result = self._gate.check(sample, t)
+        if gate.clock_jump_s != 0.0:
+            self._t_prev = None  # cannot predict across it: estimate and plan anew
+        if self._fault is not None:
+            if self._fault.operator or not self._config.auto_resume or gate.stale:
+                return self._latch_fault(self._fault.reason)
+            self._fault = None
+            self._resume()
+        if gate.stale:
+            return self._latch_fault('no usable reading of ' + ', '.join(gate.stale))
+        if gate.missing:
+            out = ControlOutput(0.0, Mode.IDLE, target_position_m=self._target_or_nan())
+            self._last_output = out
+            return out
+        values = [gate.readings[name].value for name in REQUIRED_MEASUREMENTS]
+        return self._step_measurements(Measurements(*values), t)
+
+    def _step_measurements(self, measurements: Measurements, t: float) -> ControlOutput:
         cfg = self._config
         if self._t_prev is not None and not t > self._t_prev:
             return self._last_output  # no time has passed: nothing new to decide
         dt = math.nan if self._t_prev is None else t - self._t_prev
         # A step longer than the bridging time (and than a few sample periods, for slow
         # sample rates) cannot be predicted across; NaN (the first sample) counts too.
-        longest = max(cfg.max_missing_s, 0.05, 2.5 * (self._period if self._period > 0 else 0))
+        period = self._period if self._period > 0 else 0.0
+        longest = max(cfg.measurement_timeout_s, 0.05, 2.5 * period)
         gap = not (dt <= longest)
         vel_pred, v_mean = self._velocity, self._velocity
         if not gap:
@@ -292,8 +404,8 @@ class AntiSwayController:
         else:
             if self._missing_since is None:
                 self._missing_since = t
-            if gap or t - self._missing_since > cfg.max_missing_s:
-                return self._enter_fault()
+            if gap:
+                return self._latch_fault('measurements unusable')
             self._dead_reckon(dt, vel_pred, v_mean)
 
         out = self._decide()
@@ -340,14 +452,6 @@ class AntiSwayController:
         self._position += v_mean * dt
         self._observer.predict_only(v_mean, self._cable.length, self._cable.rate, dt)
         self._velocity = vel_pred
-
-    def _enter_fault(self) -> ControlOutput:
-        self._mode = Mode.FAULT
-        self._command = self._level = 0.0
-        out = ControlOutput(0.0, Mode.FAULT,
-                            target_position_m=self._target_or_nan())
-        self._last_output = out
-        return out
 
     def _resume(self) -> None:
         """Good data after a fault: restart the current move from the measured state."""

@@ -224,10 +224,10 @@ class _OpenLoopShaper:
         elif self._usable(m):
             self.move = self._plan(self._pending, m, t)
         else:
-            # No usable sample to start from: wait, and give up after max_missing_s.
+            # No usable sample to start from: wait, and give up after measurement_timeout_s.
             if self._waiting_since is None:
                 self._waiting_since = t
-            if t - self._waiting_since > self.config.max_missing_s:
+            if t - self._waiting_since > self.config.measurement_timeout_s:
                 self._fault, self._pending, self.move = True, None, None
             return
         self._pending = self._waiting_since = None

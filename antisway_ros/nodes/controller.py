@@ -56,9 +56,6 @@ __all__ = ['ControllerNode', 'NODE_PARAMETERS', 'PARAMETERS', 'main']
 
 #: Parameters of the node itself (the law's are CONTROLLER_PARAMETERS).
 NODE_PARAMETERS = (
-    ParamSpec('measurement_timeout_s', 0.2, 'A measurement topic with no accepted reading '
-              'for this long stops the drive (command 0, mode fault)', 's', 0.0, 10.0,
-              low_open=True, runtime=False),
     ParamSpec('diagnostics_rate_hz', 1.0, 'Rate of the status report on /diagnostics', 'Hz',
               0.0, 100.0, low_open=True, runtime=False),
 )
@@ -93,7 +90,7 @@ class ControllerNode(Node):
         super().__init__('antisway_controller', **kwargs)
         values = declare_parameter_table(self, PARAMETERS)
         self._config = controller_config(values)
-        self._timeout_ns = int(values['measurement_timeout_s'] * 1e9)
+        self._timeout_ns = int(self._config.measurement_timeout_s * 1e9)
         self._law = AntiSwayController(self._config)
         validate_parameter_updates(self, PARAMETERS, controller_config, self._reconfigure)
 
@@ -138,7 +135,7 @@ class ControllerNode(Node):
                 lambda msg, index=index: self._on_measurement(index, msg),
                 qos_profile(topic.qos)))
 
-        self._watchdog = self.create_timer(values['measurement_timeout_s'] / 4.0,
+        self._watchdog = self.create_timer(self._config.measurement_timeout_s / 4.0,
                                            self._check_staleness)
         self._diagnostics_timer = self.create_timer(1.0 / values['diagnostics_rate_hz'],
                                                     self._publish_diagnostics)

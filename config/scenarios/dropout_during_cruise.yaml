@@ -1,8 +1,8 @@
-# The angle sensor goes silent for 0.5 s during cruise of a 15 m move.  The law bridges
-# the first max_missing_s (0.1 s) by prediction and then stops the drive (mode fault);
-# once the angle is back the move restarts from the measured state and ends at the
-# target.  On ROS the sensor topic is silent instead, and the controller node's
-# measurement_timeout_s (0.2 s) stops the drive.
+# The angle sensor goes silent for 0.5 s during cruise of a 15 m move.  The law uses the
+# last angle reading, by its age, for measurement_timeout_s (0.2 s) and then stops the
+# drive (mode fault); with auto_resume (a simulation setting: on a crane a fault holds
+# until reset_fault) the move restarts from the measured state once the angle is back
+# and ends at the target.
 name: dropout_during_cruise
 description: 15 m move at 1 m/s, 10 m cable, the angle sensor silent for 0.5 s at t = 7 s
 duration_s: 30.0
@@ -17,3 +17,4 @@ plant:
     - {start_s: 7.0, duration_s: 0.5}
 controller:
   v_max_mps: 1.0
+  auto_resume: true
