@@ -378,7 +378,8 @@ def json_report(run: InProcessRun, scenario_path) -> dict:
         v_max_mps=scenario.controller.v_max_mps, g_mps2=scenario.plant.g_mps2,
         position_tolerance_m=scenario.position_tolerance_m,
         sway_tolerance_m=scenario.sway_tolerance_m,
-        controller={k: _json_value(v) for k, v in scenario.controller.as_dict().items()})
+        controller={k: 'inf' if v == math.inf else _json_value(v)
+                    for k, v in scenario.controller.as_dict().items()})
     return report
 
 

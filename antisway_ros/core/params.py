@@ -24,7 +24,11 @@ from typing import Any, Mapping, Optional, Sequence, Tuple
 
 from .errors import ParameterError
 
-__all__ = ['ParamSpec', 'check_value', 'check_mapping', 'spec_by_name']
+__all__ = ['ParamSpec', 'check_value', 'check_mapping', 'spec_by_name', 'INF_SPELLINGS']
+
+#: Text that stands for +inf where a parameter admits it (YAML's ``.inf``; strict JSON
+#: has no infinity, so configurations are written there with ``'inf'``).
+INF_SPELLINGS = ('inf', '.inf')
 
 
 @dataclass(frozen=True)
@@ -86,6 +90,8 @@ def check_value(spec: ParamSpec, value: Any, *, where: str = '') -> Any:
         if not isinstance(value, str) or (spec.choices and value not in spec.choices):
             raise ParameterError(f'{field} must be {spec.range_text()}, got {value!r}')
         return value
+    if spec.allow_inf and value in INF_SPELLINGS:
+        return math.inf  # how YAML and strict JSON write an unbounded limit
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f'{field} must be a number in {spec.range_text()}, got {value!r}')
     if kind is int:
