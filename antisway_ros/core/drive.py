@@ -38,6 +38,8 @@ from dataclasses import dataclass
 import math
 from typing import List, Tuple
 
+import numpy as np
+
 from .params import check_value, ParamSpec
 
 __all__ = ['DRIVE_PARAMETERS', 'DriveModel', 'Drive', 'DriveState', 'Piece', 'ramp_pieces', 'hold',
@@ -184,8 +186,9 @@ class Drive:
         if gain >= full:
             peak, cruise = a, (gain - full) / a
         else:
-            peak, cruise = math.sqrt(0.5 * (2.0 * j * gain + qf * qf)), 0.0
-        t1, t3 = (peak - qf) / j, peak / j
+            # (max: rounding where the command sits just past the stopping point)
+            peak, cruise = math.sqrt(max(0.0, 0.5 * (2.0 * j * gain + qf * qf))), 0.0
+        t1, t3 = max(0.0, peak - qf) / j, peak / j
         r1 = ref + q * t1 + 0.5 * sign * j * t1 * t1
         r2 = r1 + sign * peak * cruise
         out = [(t1, ref, q, sign * j)]
@@ -242,6 +245,36 @@ class Drive:
             dist += d
             left -= tau
         raise AssertionError('the last piece of a ramp plan lasts for ever')  # pragma: no cover
+
+    def velocity_at(self, state: DriveState, command: float, times: np.ndarray) -> np.ndarray:
+        """
+        Return the trolley velocity at each of ``times`` (sorted, >= 0), holding ``command``.
+
+        The same closed form as :meth:`advance`, evaluated for many instants at once (the
+        drive identification compares it with every measured speed of a window).
+        """
+        times = np.asarray(times, dtype=float)
+        out = np.empty_like(times)
+        start, vel, lag = 0.0, state[2], self.lag
+        lo = 0
+        for tau, r0, a0, jerk in self.pieces(state[0], state[1], command):
+            end = start + tau
+            hi = len(times) if math.isinf(end) else int(np.searchsorted(times, end, 'left'))
+            if hi > lo:
+                u = times[lo:hi] - start
+                r = r0 + (a0 + 0.5 * jerk * u) * u
+                if lag == 0.0:
+                    out[lo:hi] = r
+                else:
+                    p = r - lag * (a0 + jerk * u) + lag * lag * jerk
+                    p0 = r0 - lag * a0 + lag * lag * jerk
+                    out[lo:hi] = p + (vel - p0) * np.exp(-u / lag)
+            lo = hi
+            if math.isinf(end) or lo >= len(times):
+                break
+            vel, _ = self._lag_piece(tau, r0, a0, jerk, vel)
+            start = end
+        return out
 
     def deficit(self, state: DriveState, command: float) -> float:
         """

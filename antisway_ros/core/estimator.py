@@ -12,34 +12,51 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-State estimation for the law: the load velocity psi without a lagging differentiator.
+The estimator: the crane's state now, from readings of their own ages.
 
-The paper forms the load velocity as trolley velocity minus a differentiated angle
-(Fig. 3, blocks AS, D, LVS).  A differentiator needs a filter on a noisy angle, and the
-filter's lag shifts every switch.  Here the same signal comes from an observer of the
-pendulum driven by the measured trolley velocity: it follows the modelled motion with
-no steady lag, and its bandwidth (a multiple of the pendulum frequency) sets how much
-angle noise reaches the switch decision.
+The second step of the law's data path.  From the gated readings (each with the time it
+was taken) and the commands the law sent, it gives the state at the control instant:
+
+* **Drive** — :class:`~antisway_ros.core.drive_tracker.DriveTracker`: the modelled drive
+  state (r, r', V), corrected by the measured speed, and the identified drive.
+* **Trolley position** — the last position reading carried forward by the drive model's
+  travel since it was taken.
+* **Cable length** — an alpha-beta tracker of length and hoisting speed, carried forward
+  from its reading's time.
+* **Sway** — a Luenberger observer of (sway angle, load velocity) driven by the trolley's
+  modelled motion.  It fuses each angle reading *at the time it was taken* and predicts
+  from there to now over the trolley motion since (a late camera-type sensor is then no
+  later than a prompt one, only noisier).  Its poles sit at ``bandwidth * sqrt(g/L)``,
+  so the paper's load velocity ``psi = V - phi'`` comes without a lagging differentiator.
 
 Observer model (small angle, physical units)::
 
     theta'  = (v_load - V - L' theta) / L          v_load' = -g theta
 
-with the measured trolley velocity V as input and the measured angle as output.
+with the trolley velocity V as input and the measured angle as output.  Units: m, s, rad.
 """
 
+from dataclasses import dataclass
 import math
-from typing import Tuple
+from typing import Dict, List, Optional, Tuple
 
-__all__ = ['SwayObserver', 'CableLengthFilter']
+import numpy as np
+from scipy.linalg import expm, solve_discrete_are
+
+from .drive import DriveModel, DriveState
+from .drive_tracker import DriveEstimate, DriveTracker
+from .pendulum import PendulumModel
+from .sample_gate import GatedReading
+
+__all__ = ['Estimate', 'Estimator', 'SwayObserver', 'BlockObserver', 'CableLengthFilter']
 
 
 class SwayObserver:
     """
     Luenberger observer of (sway angle rad, load velocity m/s), discretised per step.
 
-    The poles are placed at ``bandwidth * sqrt(g/L)`` with damping 0.7 every step, so
-    the observer keeps its character while the cable length changes.
+    The poles are placed at ``bandwidth * sqrt(g/L)`` with damping 0.7 for each update,
+    so the observer keeps its character while the cable length changes.
     """
 
     DAMPING = 0.7
@@ -75,33 +92,46 @@ class SwayObserver:
         f12 = e * s_over_q * a12
         f21 = e * s_over_q * a21
         f22 = e * (c - s_over_q * half_tr)
-        # Input V enters theta' as -V/L; its integral through F gives G = A^-1 (F - I) B.
-        # A^-1 = [[0, -1/g], [L, -rate]] ... computed as the solution of A G = (F - I) B.
+        # Input V enters theta' as -V/L; G = A^-1 (F - I) B, from A G = (F - I) B.
         b1 = -1.0 / length
-        # (F - I) B = [(f11 - 1) b1, f21 b1];  solve [[a11, a12], [a21, 0]] G = that.
         r1, r2 = (f11 - 1.0) * b1, f21 * b1
         g1 = r2 / a21
         g2 = (r1 - a11 * g1) / a12
         return (f11, f12, f21, f22), (g1, g2)
 
-    def update(self, theta_meas: float, v_mean: float, length: float, rate: float,
-               dt: float) -> Tuple[float, float]:
+    def predict(self, state: Tuple[float, float], v_mean: float, length: float, rate: float,
+                dt: float, accel: float = 0.0) -> Tuple[float, float]:
         """
-        Predict over dt, correct with the measured angle; return (theta rad, v_load m/s).
+        Return (theta, v_load) after dt with the trolley at mean velocity v_mean (m/s).
 
-        ``v_mean`` is the trolley's mean velocity over the step, m/s: the speed changes
-        within a sample (a drive that jumps its speed does so right after it), so the
-        caller supplies the mean from its drive model rather than a sample.
+        ``accel`` is the trolley's mean acceleration over dt (m/s^2), for the
+        pendulum's non-linear terms.
         """
-        if not self.initialised:
-            self.reset(theta_meas, v_mean)
-            return self.theta, self.v_load
+        if dt <= 0.0:
+            return state
         (f11, f12, f21, f22), (g1, g2) = self._transition(length, rate, dt)
-        th = f11 * self.theta + f12 * self.v_load + g1 * v_mean
-        vl = f21 * self.theta + f22 * self.v_load + g2 * v_mean
-        if not math.isfinite(theta_meas):
-            self.theta, self.v_load = th, vl
-            return th, vl
+        th, vl = state
+        # The pendulum's own non-linearity on top of the exact linear step (explicit, its
+        # terms are of second and third order).  With L theta'' = -x'' cos - g sin and
+        # v_load = V + L theta' cos, exactly
+        #     v_load' = x'' sin^2 - g sin cos - L theta'^2 sin,
+        #     theta'  = (v_load - V) / (L cos)
+        # against the linear -g theta and (v_load - V) / L.  At 0.15 rad of sway the
+        # linear model's load velocity is cm/s off within a second: a plan would land so.
+        s_th, c_th = math.sin(th), math.cos(th)
+        omega_sway = (vl - v_mean) / (length * c_th)
+        d_vl = dt * (accel * s_th * s_th - self.g * (s_th * c_th - th)
+                     - length * omega_sway ** 2 * s_th)
+        d_th = dt * (vl - v_mean) / length * (1.0 / c_th - 1.0)
+        return (f11 * th + f12 * vl + g1 * v_mean + d_th,
+                f21 * th + f22 * vl + g2 * v_mean + d_vl)
+
+    def correct(self, predicted: Tuple[float, float], theta_meas: float, length: float,
+                rate: float, dt: float) -> Tuple[float, float]:
+        """Return the state corrected by an angle reading, dt after the previous one."""
+        if dt <= 0.0:
+            dt = 1e-3
+        (f11, f12, f21, f22), _ = self._transition(length, rate, dt)
         # Current-estimator gain placing the error poles of (I - K C) F.
         w = self.bandwidth * math.sqrt(self.g / length)
         zeta = self.DAMPING
@@ -111,32 +141,106 @@ class SwayObserver:
         det_f = f11 * f22 - f12 * f21
         k1 = 1.0 - det_d / det_f
         k2 = (f11 * (1.0 - k1) + f22 - trace_d) / f12
-        innov = theta_meas - th
-        self.theta, self.v_load = th + k1 * innov, vl + k2 * innov
-        return self.theta, self.v_load
+        innov = theta_meas - predicted[0]
+        return predicted[0] + k1 * innov, predicted[1] + k2 * innov
 
-    def predict_only(self, v_mean: float, length: float, rate: float, dt: float):
-        """Dead-reckon over dt when the angle sample is missing."""
-        return self.update(math.nan, v_mean, length, rate, dt)
+
+class BlockObserver:
+    """
+    Observer of a hook with a rigged load (both modes), from the cable angle.
+
+    The linear model of :class:`~antisway_ros.core.pendulum.PendulumModel` in the
+    coordinates ``w = z - b V`` (V the trolley velocity), in which the trolley's mean
+    velocity over a step is the input and the zero-order-hold step is exact:
+    ``w+ = F w + (F - I) b V``.  The cable angle ``theta1`` is the first state.  The
+    correction is the steady-state Kalman gain for an unknown trolley acceleration of
+    ACCEL_NOISE_MPS2 and an angle noise of ANGLE_NOISE_RAD, per cable length and step.
+    The state handed around is ``w`` (a tuple); :meth:`state` returns z.
+    """
+
+    ACCEL_NOISE_MPS2 = 0.05
+    ANGLE_NOISE_RAD = 0.001
+
+    def __init__(self, g_mps2: float, rigging_length_m: float, mass_ratio: float):
+        self.g = g_mps2
+        self.rigging = rigging_length_m
+        self.ratio = mass_ratio
+        self._cache: Dict[Tuple[float, float], tuple] = {}
+
+    def model(self, length: float) -> PendulumModel:
+        """Return the pendulum model for a cable length, m (cached per mm)."""
+        key = (round(length, 3), -1.0)
+        entry = self._cache.get(key)
+        if entry is None:
+            entry = (PendulumModel.build(key[0], self.rigging, self.ratio, self.g),)
+            self._cache[key] = entry
+        return entry[0]
+
+    def _step(self, length: float, dt: float):
+        key = (round(length, 3), round(dt, 4))
+        entry = self._cache.get(key)
+        if entry is None:
+            block = self.model(length).block
+            f = expm(block.a_matrix * key[1])
+            g_in = (f - np.eye(len(f))) @ block.b_vector
+            c = np.zeros(len(f))
+            c[0] = 1.0
+            q = (self.ACCEL_NOISE_MPS2 ** 2 * key[1]) * np.outer(block.b_vector, block.b_vector)
+            q += 1e-12 * np.eye(len(f))
+            r = np.array([[self.ANGLE_NOISE_RAD ** 2]])
+            p = solve_discrete_are(f.T, c[:, None], q, r)
+            gain = p @ c / float(c @ p @ c + r[0, 0])
+            entry = (f, g_in, gain)
+            self._cache[key] = entry
+        return entry
+
+    def reset_state(self, theta_rad: float, length: float, velocity_mps: float) -> tuple:
+        """Return the state of a load hanging still in line with the cable at theta_rad."""
+        block = self.model(length).block
+        n = len(block.b_vector) // 2
+        z = np.concatenate([np.full(n, theta_rad), np.zeros(n)])
+        return tuple(z - block.b_vector * velocity_mps)
+
+    def predict(self, state, v_mean: float, length: float, rate: float, dt: float,
+                accel: float = 0.0):
+        """Return the state after dt with the trolley at mean velocity v_mean (m/s)."""
+        if dt <= 0.0:
+            return state
+        f, g_in, _ = self._step(length, dt)
+        return tuple(f @ np.asarray(state) + g_in * v_mean)
+
+    def correct(self, predicted, theta_meas: float, length: float, rate: float, dt: float):
+        """Return the state corrected by a cable-angle reading."""
+        _, _, gain = self._step(length, max(dt, 1e-3))
+        w = np.asarray(predicted)
+        return tuple(w + gain * (theta_meas - w[0]))
+
+    def state(self, w, length: float, velocity_mps: float) -> np.ndarray:
+        """Return z (angles and rates) from the observer's state w."""
+        return np.asarray(w) + self.model(length).block.b_vector * velocity_mps
 
 
 class CableLengthFilter:
     """
     Alpha-beta tracker of the cable length (m) and hoisting speed (m/s).
 
-    The suspension-length sensor is noisy and the law needs dL/dt for the observer;
-    a tracker with a fixed time constant gives both without a differentiator's noise.
+    The suspension-length sensor is noisy and the law needs dL/dt for the observer; a
+    tracker with a fixed time constant gives both without a differentiator's noise.
     """
 
-    def __init__(self, time_constant_s: float = 0.1):
+    def __init__(self, time_constant_s: float = 0.3):
         self.tc = time_constant_s
         self.length = math.nan
         self.rate = 0.0
+        self.t = math.nan
 
-    def update(self, measured_m: float, dt: float) -> Tuple[float, float]:
-        """Fold one reading in; return (L m, dL/dt m/s)."""
+    def update(self, measured_m: float, t: float) -> Tuple[float, float]:
+        """Fold in a reading taken at time t (s); return (L m, dL/dt m/s) at t."""
         if math.isnan(self.length):
-            self.length, self.rate = measured_m, 0.0
+            self.length, self.rate, self.t = measured_m, 0.0, t
+            return self.length, self.rate
+        dt = t - self.t
+        if dt <= 0.0:
             return self.length, self.rate
         pred = self.length + self.rate * dt
         # Critically damped second-order tracker with natural frequency 1/tc.
@@ -146,4 +250,203 @@ class CableLengthFilter:
         err = measured_m - pred
         self.length = pred + alpha * err
         self.rate = self.rate + beta * err / dt
+        self.t = t
         return self.length, self.rate
+
+    def at(self, t: float) -> float:
+        """Return the length carried forward to time t (s), m."""
+        return self.length + self.rate * max(0.0, t - self.t)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """
+    The crane's state at one control instant ``t`` (s).
+
+    Attributes
+    ----------
+    position_m, velocity_mps : float
+        Trolley position and velocity.
+    drive : tuple
+        Modelled drive state (ramp output r m/s, its rate m/s^2, velocity V m/s).
+    theta_rad, load_velocity_mps : float
+        Sway angle and load velocity of the pendulum the phase plane plans for: the
+        load on its cable, or a rigged load's slow mode as a single pendulum of
+        ``pendulum_length_m`` (:mod:`antisway_ros.core.pendulum`).
+    cable_length_m, cable_rate_mps : float
+        Cable length (measured, pivot to load or hook) and its rate.
+    pendulum_length_m : float
+        Length of that pendulum, m (the cable length without rigging).
+    sway_m, sway_amplitude_m : float
+        The load's displacement from below the trolley and its sway amplitude, m (both
+        modes of a rigged load).
+    pendulum : PendulumModel
+        The linear pendulum model; ``pendulum_state`` its state (angles rad, rates rad/s).
+    drive_estimate : DriveEstimate
+        The identified drive.
+    g_mps2 : float
+        Gravity.
+
+    """
+
+    t: float
+    position_m: float
+    velocity_mps: float
+    drive: DriveState
+    theta_rad: float
+    load_velocity_mps: float
+    cable_length_m: float
+    cable_rate_mps: float
+    pendulum_length_m: float
+    sway_m: float
+    sway_amplitude_m: float
+    pendulum: PendulumModel
+    pendulum_state: Tuple[float, ...]
+    drive_estimate: DriveEstimate
+    g_mps2: float
+
+    @property
+    def omega_radps(self) -> float:
+        """Return the frequency of the pendulum the phase plane plans for, rad/s."""
+        return math.sqrt(self.g_mps2 / self.pendulum_length_m)
+
+
+class Estimator:
+    """
+    The state now from readings of their own ages (see the module docstring).
+
+    ``estimate(readings, t)`` once per control step, after which ``set_command`` tells
+    it what the law commanded from t on.
+    """
+
+    def __init__(self, g_mps2: float, bandwidth: float, drive: DriveModel,
+                 identify: bool = True, rigging_length_m: float = 0.0,
+                 rigging_mass_ratio: float = 1.0):
+        self.g = g_mps2
+        self.rigged = rigging_length_m > 0.0
+        self.observer = (BlockObserver(g_mps2, rigging_length_m, rigging_mass_ratio)
+                         if self.rigged else SwayObserver(g_mps2, bandwidth))
+        self._single = {}
+        self.tracker = DriveTracker(drive, identify)
+        self.restart()
+
+    def restart(self) -> None:
+        """Forget the crane's state (the drive's learned parameters stay)."""
+        self.cable = CableLengthFilter()
+        self._base: Optional[Tuple[float, Tuple[float, float]]] = None  # (time, state)
+        self._inputs: List[Tuple[float, float, float]] = []  # (t, L, L') per step
+        self._position: Optional[Tuple[float, float]] = None  # (value, time)
+        self._started = False
+        self._seen: Dict[str, float] = {}
+
+    @property
+    def started(self) -> bool:
+        """Return True once every required measurement has been read."""
+        return self._started
+
+    def set_command(self, t: float, command_mps: float) -> None:
+        """The law commands ``command_mps`` from time t (s) on."""
+        self.tracker.set_command(t, command_mps)
+
+    def estimate(self, readings: Dict[str, GatedReading], t: float) -> Estimate:
+        """Fold in the new readings and return the state at time t (s)."""
+        cable = readings['cable_length_m']
+        angle = readings['sway_angle_rad']
+        velocity = readings['trolley_velocity_mps']
+        position = readings['trolley_position_m']
+        if not self._started:
+            # The first readings: the drive as measured and settled, the load at rest.
+            self.tracker.reset(velocity.measured_s, velocity.value)
+            self.cable.update(cable.value, cable.measured_s)
+            if self.rigged:
+                state = self.observer.reset_state(angle.value, cable.value, velocity.value)
+            else:
+                self.observer.reset(angle.value, velocity.value)
+                state = (angle.value, velocity.value)
+            self._base = (angle.measured_s, state)
+            self._started = True
+        else:
+            if cable.new:
+                self.cable.update(cable.value, cable.measured_s)
+            if velocity.new:
+                self.tracker.measure(velocity.measured_s, velocity.value)
+        if position.new or self._position is None:
+            self._position = (position.value, position.measured_s)
+        length, rate = self.cable.at(t), self.cable.rate
+        self._inputs.append((t, length, rate))
+        if angle.new and angle.measured_s > self._base[0]:
+            self._fuse(angle.value, angle.measured_s)
+        self._trim()
+        self.tracker.update(t)
+        state = self._predict_to(t)
+        drive_state = self.tracker.state_at(t)
+        velocity_now = drive_state[2]
+        x0, tx = self._position
+        x = x0 + self.tracker.travel(tx, t) if t > tx else x0
+        if self.rigged:
+            model = self.observer.model(length)
+            z = self.observer.state(state, length, velocity_now)
+            theta, theta_rate = model.equivalent(z)
+            pendulum_length = model.equivalent_length_m
+            v_load = velocity_now + pendulum_length * theta_rate
+            sway, amplitude = model.sway_m(z), model.amplitude_m(z)
+        else:
+            model = self._single_model(length)
+            theta, v_load = state
+            pendulum_length = length
+            sway = length * math.sin(theta)
+            omega = math.sqrt(self.g / length)
+            amplitude = math.hypot(sway, (v_load - velocity_now) / omega)
+            z = np.array([theta, (v_load - velocity_now) / (length * math.cos(theta))])
+        return Estimate(t, x, velocity_now, drive_state, theta, v_load, length, rate,
+                        pendulum_length, sway, amplitude, model, tuple(z),
+                        self.tracker.estimate(), self.g)
+
+    def _single_model(self, length: float) -> PendulumModel:
+        key = round(length, 3)
+        model = self._single.get(key)
+        if model is None:
+            if len(self._single) > 64:
+                self._single.clear()
+            model = self._single[key] = PendulumModel.build(key, g_mps2=self.g)
+        return model
+
+    # -- the sway observer on its own time base -----------------------------------------
+    def _segments(self, t0: float, t1: float):
+        """Yield (dt, mean trolley velocity, L, L', mean acceleration) pieces from t0 to t1."""
+        inputs = self._inputs
+        edges = [t0] + [ti for ti, _, _ in inputs if t0 < ti < t1] + [t1]
+        for a, b in zip(edges, edges[1:]):
+            if b <= a:
+                continue
+            length, rate = self._cable_at(0.5 * (a + b))
+            accel = (self.tracker.state_at(b)[2] - self.tracker.state_at(a)[2]) / (b - a)
+            yield b - a, self.tracker.travel(a, b) / (b - a), length, rate, accel
+
+    def _cable_at(self, t: float) -> Tuple[float, float]:
+        for ti, length, rate in reversed(self._inputs):
+            if ti <= t:
+                return length + rate * (t - ti), rate
+        _, length, rate = self._inputs[0]
+        return length, rate
+
+    def _fuse(self, theta: float, t_meas: float) -> None:
+        t_base, state = self._base
+        length, rate = self._cable_at(t_meas)
+        for dt, v_mean, seg_len, seg_rate, accel in self._segments(t_base, t_meas):
+            state = self.observer.predict(state, v_mean, seg_len, seg_rate, dt, accel)
+        state = self.observer.correct(state, theta, length, rate, t_meas - t_base)
+        self._base = (t_meas, state)
+
+    def _predict_to(self, t: float) -> Tuple[float, float]:
+        t_base, state = self._base
+        for dt, v_mean, seg_len, seg_rate, accel in self._segments(t_base, t):
+            state = self.observer.predict(state, v_mean, seg_len, seg_rate, dt, accel)
+        return state
+
+    def _trim(self) -> None:
+        # Keep the inputs back to the observer's base time (a late reading needs them).
+        t_base = self._base[0]
+        inputs = self._inputs
+        while len(inputs) > 2 and inputs[1][0] <= t_base:
+            inputs.pop(0)
