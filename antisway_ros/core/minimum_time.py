@@ -71,7 +71,7 @@ from scipy.optimize import linprog
 
 from .errors import ParameterError
 
-__all__ = ['TARGETS', 'minimum_time', 'minimum_time_bounds', 'minimum_times']
+__all__ = ['TARGETS', 'bisect_feasible', 'minimum_time', 'minimum_time_bounds', 'minimum_times']
 
 #: Named targets: start (load at Vmax, no sway) and braking (load at rest, no sway).
 TARGETS = {'start': (1.0, 0.0), 'braking': (0.0, 0.0)}
@@ -183,9 +183,14 @@ class _Horizon:
         return self._solve(columns, miss, ARRIVAL_BOX + slack, gain)
 
 
-def _bisect(feasible: Callable[[float], bool], lo: float, hi: float,
-            width: float) -> Tuple[float, float]:
-    """Shrink [lo, hi] (lo infeasible or 0, hi feasible) to ``width``."""
+def bisect_feasible(feasible: Callable[[float], bool], lo: float, hi: float,
+                    width: float) -> Tuple[float, float]:
+    """
+    Shrink [lo, hi] (lo infeasible or 0, hi feasible) to ``width``.
+
+    Shared with :mod:`antisway_ros.core.rest_to_rest`: both bisect a horizon on the
+    feasibility of one LP per horizon.
+    """
     while hi - lo > width:
         mid = 0.5 * (lo + hi)
         if feasible(mid):
@@ -232,7 +237,7 @@ def _bracket(x0, x_target, step, min_steps, tol) -> Tuple[float, float]:
                 raise ParameterError(f'psi0, phi0 = ({x0[0]:g}, {x0[1]:g}) needs more than '
                                      f'{MAX_TIME:g} (dimensionless) to reach the target')
             lo, hi = hi, 2.0 * hi
-    _, t_hi = _bisect(horizon.exact, lo, hi, 0.25 * tol * hi)
+    _, t_hi = bisect_feasible(horizon.exact, lo, hi, 0.25 * tol * hi)
     # Lower bound: step down from the upper bound until even the relaxed problem fails.
     gap = tol * t_hi
     while True:
@@ -240,7 +245,7 @@ def _bracket(x0, x_target, step, min_steps, tol) -> Tuple[float, float]:
         if t_lo == 0.0 or not horizon.relaxed(t_lo):
             break
         gap *= 2.0
-    t_lo, _ = _bisect(horizon.relaxed, t_lo, t_hi, 0.25 * tol * t_hi)
+    t_lo, _ = bisect_feasible(horizon.relaxed, t_lo, t_hi, 0.25 * tol * t_hi)
     return t_lo, t_hi
 
 
