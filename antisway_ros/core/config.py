@@ -25,9 +25,11 @@ from typing import Any, Mapping
 from .errors import ParameterError
 from .params import check_mapping, ParamSpec
 
-__all__ = ['CONTROLLER_PARAMETERS', 'ControllerConfig', 'SWITCH_LINE_KINDS']
+__all__ = ['CONTROLLER_PARAMETERS', 'ControllerConfig', 'STRATEGIES', 'SWITCH_LINE_KINDS']
 
 SWITCH_LINE_KINDS = ('exact', 'piecewise_linear')
+#: Motion strategies: the paper's three phases, or the planned minimum-time motion.
+STRATEGIES = ('three_phase', 'minimum_time')
 
 CONTROLLER_PARAMETERS = (
     ParamSpec('v_max_mps', 1.0, 'Velocity level Vmax of the trolley drive; the command is '
@@ -64,6 +66,9 @@ CONTROLLER_PARAMETERS = (
     ParamSpec('drive_jerk_limit_mps3', math.inf, "Jerk limit of the drive's ramp generator "
               '(S-curve drives; .inf = linear ramp)', 'm/s^3', 0.0, 1.0e6, low_open=True,
               allow_inf=True),
+    ParamSpec('drive_identification', True, 'Identify the drive (acceleration, jerk, lag) '
+              'online from commanded against measured velocity, starting from the drive_* '
+              'values; false = plan with the drive_* values as they are'),
     ParamSpec('measurement_timeout_s', 0.2, 'A measurement with no accepted reading for '
               'this long (or for 3 of its own periods, if longer), beyond its latency, is a '
               'fault: the drive is stopped', 's', 0.0, 10.0, low_open=True, runtime=False),
@@ -80,6 +85,17 @@ CONTROLLER_PARAMETERS = (
               '[rail_min_m, rail_max_m] widened by this', 'm', 0.0, 100.0),
     ParamSpec('max_hoist_speed_mps', 2.0, 'Fastest plausible change of the cable length', 'm/s',
               0.0, 100.0, low_open=True),
+    ParamSpec('rigging_length_m', 0.0, 'Length from the hook to the centre of mass of a load '
+              'rigged below it (0: the load hangs on the cable); the cable-length reading is '
+              'then taken to the hook', 'm', 0.0, 20.0),
+    ParamSpec('rigging_mass_ratio', 5.0, 'Mass of the rigged load over the mass of the hook '
+              '(with rigging_length_m)', '', 0.1, 1000.0),
+    ParamSpec('strategy', 'three_phase', "Motion: the paper's three phases (start with "
+              'stopping oscillations, motion without oscillation, braking), or the fastest '
+              'rest-to-rest motion on the drive model under max_sway_m (planned per target, '
+              're-planned on drift)', choices=STRATEGIES),
+    ParamSpec('max_sway_m', math.inf, 'Largest sway amplitude allowed during a minimum_time '
+              'move (.inf = no limit)', 'm', 0.0, 1.0e3, low_open=True, allow_inf=True),
     ParamSpec('auto_resume', False, 'After a fault clears, resume the move by itself (for '
               'simulation); false = the drive stays stopped until reset_fault'),
 )
@@ -110,6 +126,7 @@ class ControllerConfig:
     dead_zone_sway_m: float = 0.01
     observer_bandwidth: float = 2.0
     drive_jerk_limit_mps3: float = math.inf
+    drive_identification: bool = True
     measurement_timeout_s: float = 0.2
     angle_latency_s: float = 0.0
     velocity_latency_s: float = 0.0
@@ -118,6 +135,10 @@ class ControllerConfig:
     max_sway_angle_rad: float = 0.6
     position_margin_m: float = 0.5
     max_hoist_speed_mps: float = 2.0
+    rigging_length_m: float = 0.0
+    rigging_mass_ratio: float = 5.0
+    strategy: str = 'three_phase'
+    max_sway_m: float = math.inf
     auto_resume: bool = False
 
     def __post_init__(self):

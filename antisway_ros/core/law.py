@@ -14,121 +14,82 @@
 """
 The time-optimal anti-sway control law (paper Sec. 2, Fig. 3), as a plain object.
 
-Signal flow per sample (the paper's block diagram, with its gaps filled in):
+The data path of one control step, a module each:
 
-1. **Sensors** — angle, trolley velocity, trolley position, cable length.  A non-finite
-   or implausible sample is not used; the law dead-reckons over it for up to
-   ``max_missing_s`` and then stops the drive (mode fault) until data returns.
-2. **Load velocity** — the paper's ``psi = V - phi'`` (blocks AS, D, LVS), formed by
-   :class:`~antisway_ros.core.estimator.SwayObserver` instead of a lagging
-   differentiator; the cable length (sensor SLS, scale block SB) rescales the phase
-   plane every sample, so the switch lines follow hoisting.
-3. **Mode** — comparison of the trolley position with the braking point ``x_f``:
-   start with stopping oscillations, motion without oscillation (cruise), braking with
-   stopping oscillation at the end point.  Work is done in a *move frame* in which the
-   target lies toward +x; moves toward -x are the mirror image.
-4. **Relay** — only the sign of the velocity level is chosen.  With
-   ``drive_compensation`` (default) the drive's ramp and lag are predicted exactly
-   (:mod:`antisway_ros.core.planner`): the last two switches of each phase are solved
-   for so that the phase point lands on the target once the drive has settled, each switch
-   taken at the sample nearest its exact instant, and the braking point is predicted
-   from the current state.  Far from a terminal plan the relay reads the switch line
-   (``switch_line``: exact or piecewise-linear) at the drive-equivalent phase point.
-   Without compensation this is the paper's law as published: the ideal relay on the
-   measured phase point, a braking point computed in advance assuming no sway, and a
-   dead zone at the end point.
-5. **Dead zone** — the end of the start latches into cruise (hold +v_level) once within
-   ``cruise_tolerance``; the end of braking stops the drive (V = 0).  A trolley that
-   settles further than twice ``dead_zone_position_m`` from the target makes a short
-   correcting move.
+1. **Sample gate** (:mod:`~antisway_ros.core.sample_gate`) — every reading checked once:
+   finite, plausible, fresh by its own sensor's rate; a clock jump noticed.  The one
+   fault detector: a stale measurement latches a fault (command 0) until
+   :meth:`AntiSwayController.reset_fault` (``auto_resume`` resumes by itself).
+2. **Estimator and drive tracker** (:mod:`~antisway_ros.core.estimator`,
+   :mod:`~antisway_ros.core.drive_tracker`) — the state now from readings of their own
+   ages (latency compensated), the drive's state from the commands sent, the drive's
+   parameters identified from its measured speed.
+3. **Mode machine** (:mod:`~antisway_ros.core.modes`) — idle, start, cruise, braking,
+   regulating, settled, fault; one transition table; a watchdog per mode.
+4. **Terminal planner** (:mod:`~antisway_ros.core.three_phase` on
+   :mod:`~antisway_ros.core.planner`) — the last switches of start and braking solved
+   for the identified drive, the braking point predicted from the current state; the
+   **terminal regulator** (:mod:`~antisway_ros.core.regulator`) brings in what a plan
+   missed.  ``drive_compensation: false`` is the paper's relay as published
+   (:mod:`~antisway_ros.core.paper_relay`).
+5. **Command** (:mod:`~antisway_ros.core.command`) — the switch timed inside its sample,
+   the rail guard.
 
-Short moves (shorter than about ``2 * 0.8128 * Vmax * tau0``) run at a lower velocity
-level chosen so that start and braking meet with a short cruise in between: they end at
-the target without residual sway and without overshoot.
+The same object runs in the ROS node, in the simulator and in a bag replay; time ``t`` is
+in seconds on the control clock.
 """
 
-import cmath
-from dataclasses import dataclass
-import enum
+from dataclasses import dataclass, replace
 import math
-from typing import Optional, Tuple
+import time
+from typing import List, Optional, Tuple
 
+import numpy as np
+
+from .command import rail_guard, timed_set_point
 from .config import ControllerConfig
-from .drive import hold, hold_deficit, hold_response
+from .drive import Drive, DriveModel
 from .errors import ParameterError
-from .estimator import CableLengthFilter, SwayObserver
-from .planner import DrivePhase, PhaseState
+from .estimator import Estimate, Estimator
+from .modes import (ControlOutput, ERROR, Health, Mode, ModeMachine, OK, STATE_FIELDS,
+                    WARN)
+from .motion_plan import CraneState, MotionPlan, Planner, PlanRequest
+from .paper_relay import PaperRelay
 from .plant import Measurements
+from .regulator import TerminalRegulator
 from .sample import REQUIRED_MEASUREMENTS, Sample
 from .sample_gate import gate_settings, SampleGate
-from .switch_lines import SwitchLine
+from .three_phase import Decision, Move, ThreePhase
 
 __all__ = ['Mode', 'ControlOutput', 'STATE_FIELDS', 'AntiSwayController', 'Measurements',
            'Health', 'OK', 'WARN', 'ERROR']
 
-#: Cruise time, tau0, kept between start and braking of a short move: room for the
-#: braking point to absorb the drive's lag.
-SHORT_MOVE_CRUISE = 0.3
-#: Distance to the target, in v_level tau0, beyond which braking cannot be due yet (the
-#: braking travel is about 1.2 there, twice that with the worst sway).
-BRAKING_HORIZON = 4.0
-#: A last switch whose residual is this small lands on the target: no other plan is
-#: sought (phase-plane radius).
-LANDING_RADIUS = 0.05
-#: Settling manoeuvres (sway braked out, position corrected) allowed per target.
-MAX_CORRECTIONS = 3
-#: Largest residual (phase-plane radius) a last switch may leave; a worse one means the
-#: phase point missed its last arc, and the manoeuvre goes round once more instead.
-FINAL_SWITCH_RADIUS = 0.25
-
-
-def nominal_braking_travel(accel: float, lag: float) -> float:
-    """
-    Return the travel (v_level tau0) of braking from cruise without sway.
-
-    ``accel`` and ``lag`` are the drive's in phase-plane units; with an ideal drive this
-    is THEORY.md's acos(1/4) - acos(7/8) = 0.8128.
-    """
-    drive = DrivePhase(accel, lag)
-    cruise = drive.state(1.0, 0.0, 1.0, 1.0, 1.0)
-    plan = drive.two_switch_plan(drive.switch(cruise, -1.0), 1.0, 0.0)
-    if plan is None:
-        return math.acos(0.25) - math.acos(0.875)
-    return drive.travel(cruise, (-1.0, 1.0), plan, 0.0)
-
-
-class Mode(str, enum.Enum):
-    """Operating mode of the law, in the paper's vocabulary."""
-
-    IDLE = 'idle'            # no target: drive stopped
-    START = 'start'          # start with stopping oscillations
-    CRUISE = 'cruise'        # motion without oscillation at +-v_level
-    BRAKING = 'braking'      # braking with stopping oscillation at the end point
-    SETTLED = 'settled'      # at the target inside the dead zone, drive stopped
-    FAULT = 'fault'          # measurements missing too long: drive stopped
-
-    @property
-    def code(self) -> int:
-        """Stable numeric code for the state vector (idle 0 ... fault 5)."""
-        return list(Mode).index(self)
-
-
-#: Order of the values in the controller-state vector (the ``antisway/state`` topic).
-STATE_FIELDS = ('mode_code', 'psi', 'phi', 'switch_line_phi', 'braking_point_m',
-                'target_position_m', 'velocity_level_mps', 'velocity_command_mps')
-
-
-#: Health levels, as diagnostic_msgs/DiagnosticStatus numbers them.
-OK, WARN, ERROR = 0, 1, 2
-
-
-@dataclass(frozen=True)
-class Health:
-    """The law's status: level (OK, WARN, ERROR), a one-line message, key values."""
-
-    level: int
-    message: str
-    values: Tuple[Tuple[str, str], ...] = ()
+#: Position error, m, beyond which a miss is corrected by a new move, not the regulator
+#: (in units of the move's level times tau0).
+CORRECTING_MOVE_UNITS = 0.5
+#: Planned correcting moves after a planned move on an S-curve drive, before the
+#: regulator takes what is left.
+MAX_PLANNED_CORRECTIONS = 2
+#: Time, s, the load must stay inside the dead zone before the regulator lets go.
+SETTLE_HOLD_S = 0.3
+#: The drive counts as at rest below this fraction of the velocity level.
+AT_REST_FRACTION = 0.002
+#: A planned motion is re-planned from the measured state when the trolley is this far
+#: from its planned position, m, or the load's sway this far from the planned sway
+#: (amplitude of the difference), m; a hook with a rigged load: its slow mode, beyond
+#: the noise of its estimate (p90 10 mm measured) ...
+REPLAN_POSITION_M = 0.005
+REPLAN_SWAY_M = 0.005
+REPLAN_SWAY_RIGGED_M = 0.02
+#: ... unless less than this is left of it after the re-plan's delay, s (the terminal
+#: regulator takes what is left).
+REPLAN_MIN_REMAINING_S = 1.0
+#: A re-plan for a small drift (under three times the limits above) that would arrive
+#: this much later than the plan it replaces, s, is not taken (the regulator brings in
+#: the drift for less), and the drift allowed doubles for the rest of the motion:
+#: correcting a small miss late in a move with a whole new manoeuvre only chases the
+#: noise.
+REPLAN_MAX_DELAY_S = 0.3
 
 
 @dataclass(frozen=True)
@@ -139,75 +100,42 @@ class _Fault:
     operator: bool = False
 
 
-@dataclass(frozen=True)
-class ControlOutput:
-    """
-    One step of the law: the command and why.
-
-    Attributes
-    ----------
-    velocity_command_mps : float
-        Signed velocity level, m/s: +-v_level or 0.  Never NaN.
-    mode : Mode
-    psi, phi : float
-        The phase point the decision used (dimensionless, move frame: + = toward the
-        target): with drive compensation the drive-equivalent point, else the measured one.
-    switch_line_phi : float
-        Ordinate of the active mode's switch line at psi (NaN when no line is active).
-    braking_point_m : float
-        Trolley position at which braking starts, m (NaN when not known).
-    target_position_m : float
-        Current target, m (NaN when idle).
-    velocity_level_mps : float
-        Velocity level of the current move, m/s (Vmax, lower for a short move).
-    fault : str
-        Why the drive is stopped, in mode fault ('' otherwise).
-
-    """
-
-    velocity_command_mps: float
-    mode: Mode
-    psi: float = math.nan
-    phi: float = math.nan
-    switch_line_phi: float = math.nan
-    braking_point_m: float = math.nan
-    target_position_m: float = math.nan
-    velocity_level_mps: float = math.nan
-    fault: str = ''
-
-    def state_vector(self) -> tuple:
-        """Values in STATE_FIELDS order (floats), for the state topic and bags."""
-        return (float(self.mode.code), self.psi, self.phi, self.switch_line_phi,
-                self.braking_point_m, self.target_position_m, self.velocity_level_mps,
-                self.velocity_command_mps)
-
-
-@dataclass
-class _Move:
-    """One move: target, direction, velocity level and the plans being followed."""
-
-    target_m: float
-    direction: float          # +1 toward +x, -1 toward -x
-    level_mps: float
-    plan: Optional[Tuple[float, float]] = None        # warm start of the phase's plan
-    brake_plan: Optional[Tuple[float, float]] = None  # warm start of braking-from-now
-    nominal: Optional[Tuple[float, float]] = None     # (cable m, nominal braking travel)
-    corrections: int = 0                              # settling manoeuvres so far
-    stop_only: bool = False                      # brake to rest now (new target behind)
+def _drive_model(config: ControllerConfig) -> DriveModel:
+    """Return the drive of the data sheet (the configuration)."""
+    return DriveModel(lag_s=config.drive_lag_s, accel_limit_mps2=config.drive_accel_limit_mps2,
+                      jerk_limit_mps3=config.drive_jerk_limit_mps3)
 
 
 class AntiSwayController:
     """
-    The law: ``set_target(x, t)``, then ``step(measurements, t)`` every sample.
+    The law: ``set_target(x, t)``, then ``step(sample, t)`` every control period.
 
-    The same object runs in the ROS node, in the simulator and in a bag replay.  Time
-    ``t`` is in seconds on any clock that only moves forward.
+    Operator inputs: :meth:`stop` (controlled stop), :meth:`emergency_stop` (0 at once,
+    latched), :meth:`reset_fault`; :meth:`health` for diagnostics.
     """
 
-    def __init__(self, config: ControllerConfig = ControllerConfig()):
+    def __init__(self, config: ControllerConfig = ControllerConfig(), planning: str = 'inline'):
+        if not isinstance(config, ControllerConfig):
+            raise ParameterError(f'AntiSwayController needs a ControllerConfig, got '
+                                 f'{type(config)}')
         self._config = config
         self._next_config: Optional[ControllerConfig] = None
+        self._planner = Planner(planning)
         self.reset()
+
+    def close(self) -> None:
+        """Stop the planner's worker thread (a ``'thread'`` planner); the law stays usable."""
+        self._planner.close()
+
+    @property
+    def plan_times_s(self) -> Tuple[float, ...]:
+        """Return the wall time of every minimum-time plan computed so far, s."""
+        return tuple(self._planner.planning_times_s)
+
+    @property
+    def planning_in_step_s(self) -> float:
+        """Return the wall time the last step spent computing a plan inline, s (else 0)."""
+        return self._planning_in_step_s
 
     # -- configuration -----------------------------------------------------------------
     @property
@@ -218,7 +146,7 @@ class AntiSwayController:
     @property
     def mode(self) -> Mode:
         """Return the current mode."""
-        return self._mode
+        return self._machine.mode
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """
@@ -235,64 +163,90 @@ class AntiSwayController:
             self._next_config = config
 
     def _apply_config(self, config: ControllerConfig) -> None:
+        old = self._config
         self._config = config
         self._next_config = None
-        self._observer.g = config.g_mps2
-        self._observer.bandwidth = config.observer_bandwidth
         self._gate.reconfigure(*gate_settings(config))
+        self._strategy = self._make_strategy(config)
+        self._regulator = TerminalRegulator(config.g_mps2, config.v_max_mps)
+        self._estimator.observer.g = config.g_mps2
+        self._estimator.observer.bandwidth = config.observer_bandwidth
+        if (_drive_model(old) != _drive_model(config) or old.g_mps2 != config.g_mps2
+                or old.drive_identification != config.drive_identification
+                or (old.rigging_length_m, old.rigging_mass_ratio)
+                != (config.rigging_length_m, config.rigging_mass_ratio)):
+            # A new data sheet: identification starts again from it.
+            self._estimator = self._make_estimator(config)
+
+    @staticmethod
+    def _make_strategy(config: ControllerConfig) -> ThreePhase:
+        return ThreePhase(config) if config.drive_compensation else PaperRelay(config)
+
+    @staticmethod
+    def _make_estimator(config: ControllerConfig) -> Estimator:
+        return Estimator(config.g_mps2, config.observer_bandwidth, _drive_model(config),
+                         identify=config.drive_compensation and config.drive_identification,
+                         rigging_length_m=config.rigging_length_m,
+                         rigging_mass_ratio=config.rigging_mass_ratio)
 
     def reset(self) -> None:
-        """Forget all state: no target, estimator restarted, drive assumed at rest."""
+        """Forget all state: no target, no fault, estimation restarted, identification too."""
         cfg = self._config
-        self._observer = SwayObserver(cfg.g_mps2, cfg.observer_bandwidth)
-        self._cable = CableLengthFilter()
-        self._mode = Mode.IDLE
-        self._move: Optional[_Move] = None
+        self._gate = SampleGate(*gate_settings(cfg))
+        self._estimator = self._make_estimator(cfg)
+        self._strategy = self._make_strategy(cfg)
+        self._regulator = TerminalRegulator(cfg.g_mps2, cfg.v_max_mps)
+        self._machine = ModeMachine()
+        self._move: Optional[Move] = None
         self._pending_target: Optional[float] = None
+        self._fault: Optional[_Fault] = None
+        self._gate_result = None
+        self._estimate: Optional[Estimate] = None
         self._t_prev: Optional[float] = None
         self._period = math.nan
-        self._ref = 0.0            # modelled ramp-generator output, m/s
+        self._level = 0.0          # level held from now on (+-v_level or 0), m/s
         self._command = 0.0        # last set-point sent to the drive, m/s
-        self._level = 0.0          # velocity level held from now on (+-v_level or 0), m/s
-        self._position = math.nan  # last trolley position, m
-        self._velocity = 0.0       # last trolley velocity, m/s
-        self._settling = 0.0       # |speed| the drive model still has, m/s
-        self._missing_since: Optional[float] = None
+        self._t_command = math.nan  # when it was sent, s
+        self._drive_at_command = None  # the drive state it was sent from
+        self._in_zone_since: Optional[float] = None
+        self._drift_since: Optional[float] = None
+        self._phase_began = False
+        self._notes: List[str] = []
+        self._rail_stops = 0
         self._last_output = ControlOutput(0.0, Mode.IDLE)
-        self._gate = SampleGate(*gate_settings(cfg))
-        self._gate_result = None
-        self._fault: Optional[_Fault] = None
+        self._planner.cancel()
+        self._motion: Optional[MotionPlan] = None
+        self._plan_held = math.nan    # set-point a hand-over request assumes, m/s
+        self._drive_committed = False
+        self._planning_in_step_s = 0.0
 
-    # -- targets -----------------------------------------------------------------------
+    # -- targets and operator inputs ---------------------------------------------------
     def set_target(self, position_m: float, t: float = math.nan) -> None:
         """
         Accept a new target position (m), taken up at the next step.
 
         Raises ParameterError if it is non-finite or outside [rail_min_m, rail_max_m].
-        A target may arrive while moving: ahead of the braking point the move goes on to
-        it, otherwise the load is braked to rest first and then moved to it.
+        A target may arrive while moving: ahead of where braking now would stop the
+        move goes on to it, otherwise the load is braked to rest first and then moved.
         """
         self._pending_target = self._config.checked_target(position_m)
 
     def stop(self) -> None:
-        """Cancel the target: brake to rest (or stay at rest) and go idle."""
+        """Cancel the target: brake to rest without sway (or stay at rest) and go idle."""
         self._pending_target = None
-        if self._move is not None:
-            self._move.stop_only = True
-            self._move.target_m = math.nan
-            if self._mode in (Mode.START, Mode.CRUISE):
-                self._mode = Mode.BRAKING
-                self._move.plan = None
+        move = self._move
+        if move is not None:
+            move.stop_only = True
+            move.target_m = math.nan
 
-    # -- operator inputs and faults ----------------------------------------------------
+    def emergency_stop(self, reason: str = 'emergency stop requested') -> None:
+        """Command 0 at once and latch a fault until :meth:`reset_fault` (never resumes)."""
+        self._latch_fault(reason, math.nan, operator=True)
+
     @property
     def fault(self) -> Optional[str]:
         """Return the reason of the latched fault, or None."""
         return None if self._fault is None else self._fault.reason
-
-    def emergency_stop(self, reason: str = 'emergency stop requested') -> None:
-        """Command 0 at once and latch a fault until :meth:`reset_fault` (never resumes)."""
-        self._latch_fault(reason, operator=True)
 
     def reset_fault(self) -> Tuple[bool, str]:
         """
@@ -311,529 +265,629 @@ class AntiSwayController:
         self._fault = None
         self._move = None
         self._pending_target = None
-        self._mode = Mode.IDLE
-        self._t_prev = None  # estimation restarts from the next readings
+        self._machine.transition('cleared', self._t_prev or 0.0)
+        self._estimator.restart()
         return True, f'fault reset ({reason})'
 
     def health(self) -> Health:
-        """Return the law's status for diagnostics (level, message, key values)."""
-        gate = self._gate_result
-        values = [('mode', self._mode.value), ('fault', self.fault or ''),
+        """Return the law's status for diagnostics: level, message and key values."""
+        machine, est = self._machine, self._estimate
+        values = [('mode', machine.mode.value), ('fault', self.fault or ''),
                   ('target_position_m', f'{self._target_or_nan():g}'),
                   ('last_command_mps', f'{self._command:g}')]
+        if est is not None:
+            d = est.drive_estimate
+            values += [('identified accel_limit_mps2', f'{d.accel_limit_mps2:.4g}'),
+                       ('identified jerk_limit_mps3', f'{d.jerk_limit_mps3:.4g}'),
+                       ('identified lag_s', f'{d.lag_s:.4g}'),
+                       ('identification windows', str(d.windows)),
+                       ('sway_amplitude_m', f'{est.sway_amplitude_m:.4f}')]
         for name, count in self._gate.rejected_counts().items():
             values.append((f'rejected {name}', str(count)))
         for name in REQUIRED_MEASUREMENTS:
-            values.append((f'rate_hz {name}', f'{self._gate.rate_hz(name):.3g}'))
+            values.append((f'rate_hz {name}', f'{self._gate.rate_hz(name):.4g}'))
+        values.append(('rail guard stops', str(self._rail_stops)))
+        if self._notes:
+            values.append(('last event', self._notes[-1]))
         if self._fault is not None:
             return Health(ERROR, f'fault: {self._fault.reason}', tuple(values))
+        move = self._move
+        if move is not None and self._t_prev is not None and machine.mode is not Mode.SETTLED:
+            elapsed = self._t_prev - move.started_s
+            values.append(('move time s', f'{elapsed:.2f} of {move.budget_s:.2f} budgeted'))
+            if elapsed > 2.0 * move.budget_s:
+                return Health(ERROR, f'move to {move.target_m:g} m not settled after '
+                              f'{elapsed:.1f} s (budget {move.budget_s:.1f} s)', tuple(values))
+            if elapsed > move.budget_s:
+                return Health(WARN, f'move to {move.target_m:g} m over its time budget '
+                              f'({elapsed:.1f} of {move.budget_s:.1f} s)', tuple(values))
+        gate = self._gate_result
         if gate is not None and gate.missing:
             return Health(WARN, 'waiting for ' + ', '.join(gate.missing), tuple(values))
-        return Health(OK, f'mode {self._mode.value}', tuple(values))
+        if machine.mode is Mode.REGULATING:
+            return Health(WARN, 'terminal regulator: ' + (self._notes[-1] if self._notes
+                                                          else 'bringing the load in'),
+                          tuple(values))
+        return Health(OK, f'mode {machine.mode.value}', tuple(values))
 
-    def _latch_fault(self, reason: str, operator: bool = False) -> ControlOutput:
+    def _note(self, text: str) -> None:
+        t = self._t_prev if self._t_prev is not None else math.nan
+        self._notes = (self._notes + [f't = {t:.2f} s: {text}'])[-8:]
+
+    @property
+    def events(self) -> Tuple[str, ...]:
+        """Return the last few events the law reported (time and text), oldest first."""
+        return tuple(self._notes)
+
+    def _latch_fault(self, reason: str, t: float, operator: bool = False) -> ControlOutput:
         if self._fault is None or operator:
             self._fault = _Fault(reason, operator)
-        self._mode = Mode.FAULT
+            self._note(reason)
+        if self._machine.mode is not Mode.FAULT:
+            self._machine.transition('fault', t)
         self._command = self._level = 0.0
+        self._planner.cancel()
+        self._motion = None
         out = ControlOutput(0.0, Mode.FAULT, target_position_m=self._target_or_nan(),
                             fault=self._fault.reason)
         self._last_output = out
         return out
-
-    # -- the sample loop ---------------------------------------------------------------
-    def step(self, sample: Sample, t: float) -> ControlOutput:
-        """
-        Advance to control time t (s) with the latest readings and return the command.
-
-        The sample gate (:mod:`antisway_ros.core.sample_gate`) checks every reading; a
-        required measurement without a usable reading beyond its staleness limit is a
-        fault: command 0, mode fault, latched until :meth:`reset_fault` (with
-        ``auto_resume`` the move resumes once readings are back).  A clock jump restarts
-        estimation and the move from the measured state.  A
-        :class:`~antisway_ros.core.plant.Measurements` is taken as readings all at t.
-        """
-        if isinstance(sample, Measurements):
-            sample = Sample.at(t, sample.sway_angle_rad, sample.trolley_velocity_mps,
-                               sample.trolley_position_m, sample.cable_length_m)
-        gate = self._gate_result = self._gate.check(sample, t)
-        if gate.clock_jump_s != 0.0:
-            self._t_prev = None  # cannot predict across it: estimate and plan anew
-        if self._fault is not None:
-            if self._fault.operator or not self._config.auto_resume or gate.stale:
-                return self._latch_fault(self._fault.reason)
-            self._fault = None
-            self._resume()
-        if gate.stale:
-            return self._latch_fault('no usable reading of ' + ', '.join(gate.stale))
-        if gate.missing:
-            out = ControlOutput(0.0, Mode.IDLE, target_position_m=self._target_or_nan())
-            self._last_output = out
-            return out
-        values = [gate.readings[name].value for name in REQUIRED_MEASUREMENTS]
-        return self._step_measurements(Measurements(*values), t)
-
-    def _step_measurements(self, measurements: Measurements, t: float) -> ControlOutput:
-        cfg = self._config
-        if self._t_prev is not None and not t > self._t_prev:
-            return self._last_output  # no time has passed: nothing new to decide
-        dt = math.nan if self._t_prev is None else t - self._t_prev
-        # A step longer than the bridging time (and than a few sample periods, for slow
-        # sample rates) cannot be predicted across; NaN (the first sample) counts too.
-        period = self._period if self._period > 0 else 0.0
-        longest = max(cfg.measurement_timeout_s, 0.05, 2.5 * period)
-        gap = not (dt <= longest)
-        vel_pred, v_mean = self._velocity, self._velocity
-        if not gap:
-            self._period = dt if math.isnan(self._period) else 0.9 * self._period + 0.1 * dt
-            # The drive held the last command since the previous sample.
-            a, lag = cfg.drive_accel_limit_mps2, cfg.drive_lag_s
-            owed = hold_deficit(a, lag, self._ref, self._velocity, self._command)
-            self._ref, vel_pred = hold(a, lag, self._ref, self._velocity, self._command, dt)
-            self._settling = abs(vel_pred)  # the model's speed: noise-free, unlike a sample
-            owed -= hold_deficit(a, lag, self._ref, vel_pred, self._command)
-            v_mean = self._command - owed / dt
-        self._t_prev = t
-
-        if self._sample_usable(measurements):
-            resume = self._mode is Mode.FAULT or (gap and self._move is not None)
-            self._missing_since = None
-            self._estimate(measurements, None if gap else dt, v_mean, vel_pred)
-            if resume:
-                self._resume()
-        else:
-            if self._missing_since is None:
-                self._missing_since = t
-            if gap:
-                return self._latch_fault('measurements unusable')
-            self._dead_reckon(dt, vel_pred, v_mean)
-
-        out = self._decide()
-        self._command = out.velocity_command_mps
-        self._last_output = out
-        return out
-
-    # -- estimation --------------------------------------------------------------------
-    def _sample_usable(self, m: Measurements) -> bool:
-        cfg = self._config
-        values = (m.sway_angle_rad, m.trolley_velocity_mps, m.trolley_position_m,
-                  m.cable_length_m)
-        try:
-            if not all(math.isfinite(float(v)) for v in values):
-                return False
-        except (TypeError, ValueError):
-            return False
-        return cfg.cable_min_m <= m.cable_length_m <= cfg.cable_max_m
-
-    def _estimate(self, m: Measurements, dt: Optional[float], v_mean: float,
-                  v_end: float) -> None:
-        """
-        Fold a good sample in; ``dt`` None after a gap too long to predict across.
-
-        The observer's input is the trolley's mean velocity over the step: the drive
-        model's (``v_mean``, m/s, from the velocity measured at the step's start), plus
-        half the model's miss at its end (``v_end`` against the measurement), so a
-        drive that differs from its model still enters with its measured speed.
-        """
-        if dt is None:
-            self._cable = CableLengthFilter()
-            self._cable.update(m.cable_length_m, 0.0)
-            self._observer.reset(m.sway_angle_rad, m.trolley_velocity_mps)
-            self._ref = m.trolley_velocity_mps  # the drive's state is only known as measured
-        else:
-            length, rate = self._cable.update(m.cable_length_m, dt)
-            v_mean += 0.5 * (m.trolley_velocity_mps - v_end)
-            self._observer.update(m.sway_angle_rad, v_mean, length, rate, dt)
-        self._position = m.trolley_position_m
-        self._velocity = m.trolley_velocity_mps
-
-    def _dead_reckon(self, dt: float, vel_pred: float, v_mean: float) -> None:
-        """Bridge a missing sample with the drive model and the observer's prediction."""
-        self._position += v_mean * dt
-        self._observer.predict_only(v_mean, self._cable.length, self._cable.rate, dt)
-        self._velocity = vel_pred
-
-    def _resume(self) -> None:
-        """Good data after a fault: restart the current move from the measured state."""
-        self._ref = self._velocity
-        target = self._pending_target
-        if target is None and self._move is not None and not self._move.stop_only:
-            target = self._move.target_m
-        self._move = None
-        self._mode = Mode.IDLE
-        self._pending_target = target
 
     def _target_or_nan(self) -> float:
         if self._pending_target is not None:
             return self._pending_target
         return self._move.target_m if self._move is not None else math.nan
 
-    # -- phase plane -------------------------------------------------------------------
-    def _units(self, level_mps: float):
-        """Return (tau0 s, DrivePhase) for the velocity level and current cable length."""
-        cfg = self._config
-        tau0 = math.sqrt(self._cable.length / cfg.g_mps2)
-        if cfg.drive_compensation:
-            drive = DrivePhase(cfg.drive_accel_limit_mps2 * tau0 / level_mps,
-                               cfg.drive_lag_s / tau0)
-        else:
-            drive = DrivePhase(math.inf, 0.0)
-        return tau0, drive
-
-    def _phase_state(self, move: _Move, drive: DrivePhase) -> PhaseState:
-        """Equivalent state in the move frame and units of the move's velocity level."""
-        s, v = move.direction, move.level_mps
-        length = self._cable.length
-        psi = s * self._observer.v_load / v
-        phi = -s * self._observer.theta * math.sqrt(self._config.g_mps2 * length) / v
-        level = s * self._level / v
-        if self._config.drive_compensation:
-            return drive.state(psi, phi, s * self._velocity / v, s * self._ref / v, level)
-        # The paper's relay sees the measured phase point as if the drive were ideal.
-        return PhaseState(complex(psi - level, phi), level, level, level)
-
-    @staticmethod
-    def _reversal_response(drive: DrivePhase) -> complex:
-        """Return the drive's complex response to a full reversal from a settled +1 (H2)."""
-        return hold_response(drive.accel, drive.lag, 1.0, 1.0, -1.0) / -2.0
-
-    def _decision_point(self, st: PhaseState, drive: DrivePhase) -> complex:
+    # -- the control step --------------------------------------------------------------
+    def step(self, sample: Sample, t: float) -> ControlOutput:
         """
-        Drive-equivalent phase point in which the reversals are ideal.
+        Advance to control time t (s) with the latest readings and return the command.
 
-        Dividing the equivalent state by the reversal response H2 makes the drive's
-        +-1 reversals (from a settled drive) continuous, so the ideal lines apply.
+        The sample gate checks every reading; a required measurement without a usable
+        reading beyond its staleness limit is a fault: command 0, mode fault, latched
+        until :meth:`reset_fault` (with ``auto_resume`` the move resumes once readings
+        are back).  A clock jump restarts estimation and the move from the measured
+        state.  A :class:`~antisway_ros.core.plant.Measurements` is taken as readings
+        all at t.
         """
-        if st.level == 0.0:
-            return st.point
-        return st.level + st.zc / self._reversal_response(drive)
+        if isinstance(sample, Measurements):
+            sample = Sample.at(t, sample.sway_angle_rad, sample.trolley_velocity_mps,
+                               sample.trolley_position_m, sample.cable_length_m)
+        gate = self._gate_result = self._gate.check(sample, t)
+        if gate.clock_jump_s != 0.0:
+            self._note(f'control clock jumped {gate.clock_jump_s:+.3f} s: estimation and '
+                       'the move restart from the measured state')
+            self._restart_move(t)
+        elif self._t_prev is not None and t > self._t_prev:
+            dt = t - self._t_prev
+            self._period = dt if math.isnan(self._period) else self._period + 0.1 * (
+                dt - self._period)
+        self._t_prev = t
+        if self._fault is not None:
+            if self._fault.operator or not self._config.auto_resume or gate.stale:
+                return self._latch_fault(self._fault.reason, t)
+            self._note(f'resumed after: {self._fault.reason}')
+            self._fault = None
+            self._machine.transition('cleared', t)
+            self._restart_move(t)
+        if gate.stale:
+            return self._latch_fault('no usable reading of ' + ', '.join(gate.stale), t)
+        if gate.missing:
+            return self._output(ControlOutput(0.0, self._machine.mode,
+                                              target_position_m=self._target_or_nan()), t)
+        self._planning_in_step_s = 0.0
+        self._commit_drive()
+        est = self._estimate = self._estimator.estimate(gate.readings, t)
+        mode_before = self._machine.mode
+        out = self._decide(est, t)
+        self._phase_began = self._machine.mode is not mode_before
+        return self._output(out, t, est)
 
-    def _braking_line(self, drive: DrivePhase) -> SwitchLine:
-        kind = self._config.switch_line
-        if not self._config.drive_compensation:
-            return SwitchLine(kind, 'braking')
-        # The final stop (a step of 1) settles sooner than a reversal (a step of 2), so
-        # in the decision plane the last arcs end at +-eps, on circles of radius |1-eps|.
-        h1 = hold_response(drive.accel, drive.lag, 1.0, 1.0, 0.0) / -1.0
-        eps = 1.0 - h1 / self._reversal_response(drive)
-        return SwitchLine(kind, 'braking', radius=min(2.0, max(1.0, abs(1.0 - eps))))
+    def _commit_drive(self) -> None:
+        """Let the planner take up the identified drive: at a phase's start, or if it moved."""
+        est = self._estimate
+        if est is None:
+            return
+        mode = self._machine.mode
+        if mode is Mode.BRAKING:
+            return  # a braking plan runs on one drive model from its first switch to rest
+        level = self._move.level_mps if self._move is not None else self._config.v_max_mps
+        strict = mode in (Mode.START, Mode.REGULATING, Mode.PLANNED)
+        if self._estimator.tracker.commit(est.omega_radps, level, strict):
+            self._drive_committed = True
+            self._note('planning with the identified drive: ' + str(
+                self._estimator.tracker.estimate()))
+            move = self._move
+            if (move is not None and not move.extra.get('planned') and not move.stop_only
+                    and mode in (Mode.START, Mode.CRUISE) and self._estimator.tracker.confident
+                    and self._plans_move(est)):
+                # The drive turned out too slow for the three phases: they carry on until
+                # their command holds, and a planned motion takes over from there.
+                move.extra['planned'] = move.extra['fallback'] = True
+                self._note('the identified drive is too slow for the three phases: '
+                           'a minimum-time plan takes over')
+
+    def _output(self, out: ControlOutput, t: float,
+                est: Optional[Estimate] = None) -> ControlOutput:
+        command = out.velocity_command_mps
+        if est is not None and command != 0.0:
+            cfg = self._config
+            command, reason = rail_guard(self._estimator.tracker.drive, est.drive,
+                                         est.position_m, command, self._step_s(),
+                                         (cfg.rail_min_m, cfg.rail_max_m))
+            if reason is not None:
+                self._rail_stops += 1
+                self._note(reason)
+                self._level = 0.0
+                out = replace(out, velocity_command_mps=0.0)
+        self._command = command
+        self._t_command = t
+        self._drive_at_command = est.drive if est is not None else None
+        self._estimator.set_command(t, command)
+        self._last_output = out
+        return out
+
+    def _step_s(self) -> float:
+        return self._period if math.isfinite(self._period) else 0.01
+
+    def _restart_move(self, t: float) -> None:
+        """Estimate anew and re-plan the move from the measured state (after a gap)."""
+        self._estimator.restart()
+        self._estimate = None
+        self._planner.cancel()
+        self._motion = None
+        move = self._move
+        target = self._pending_target
+        if target is None and move is not None and not move.stop_only:
+            target = move.target_m
+        self._move = None
+        self._pending_target = target
+        if self._machine.mode not in (Mode.IDLE, Mode.FAULT):
+            self._machine.transition('fault', t)
+            self._machine.transition('cleared', t)
+        self._level = 0.0
 
     # -- decisions ---------------------------------------------------------------------
-    def _decide(self) -> ControlOutput:
-        self._take_pending_target()
+    def _decide(self, est: Estimate, t: float) -> ControlOutput:
+        self._take_pending_target(est, t)
         move = self._move
+        mode = self._machine.mode
         if move is None:
-            mode = Mode.SETTLED if self._mode is Mode.SETTLED else Mode.IDLE
-            self._mode = mode
+            if mode not in (Mode.IDLE, Mode.SETTLED):
+                self._machine.transition('stop', t)
             self._level = 0.0
-            return ControlOutput(0.0, mode, target_position_m=self._target_or_nan())
-        if self._mode is Mode.SETTLED:
-            return self._settle(move)
-        tau0, drive = self._units(move.level_mps)
-        step = (self._period if math.isfinite(self._period) else 0.01) / tau0
-        st = self._phase_state(move, drive)
-        if self._mode is Mode.START:
-            switch, line_kind = self._decide_start(move, st, drive, step), 'start'
-        elif self._mode is Mode.CRUISE:
-            switch, line_kind = (1.0, None), None
+            return ControlOutput(0.0, self._machine.mode,
+                                 target_position_m=self._target_or_nan())
+        reason = self._machine.overdue(t)
+        if (reason is not None and mode in (Mode.START, Mode.CRUISE, Mode.BRAKING)
+                and self._config.drive_compensation):
+            # The paper's relay as published has no such fallback: it is kept to show
+            # how it behaves on a real drive.
+            self._note(reason)
+            self._enter_regulator(t, est, 'watchdog')
+            mode = self._machine.mode
+        if mode is Mode.SETTLED:
+            return self._settled(move, est, t)
+        if mode is Mode.REGULATING:
+            return self._regulate(move, est, t)
+        if mode is Mode.PLANNED:
+            return self._follow_plan(move, est, t)
+        if move.extra.get('planned') and mode in (Mode.START, Mode.CRUISE):
+            plan = self._poll_plan(t)
+            if plan is not None:
+                self._motion = plan
+                self._machine.transition('planned', t, plan.plan.time_s)
+                return self._follow_plan(move, est, t)
+        if (move.extra.get('planned') and not move.extra.get('fallback')
+                and mode is Mode.START and not move.stop_only):
+            # Until the first plan is there: the move's level toward the target (how
+            # every minimum-time motion begins), a state the plan can start from; a
+            # move shorter than that would travel meanwhile waits at rest.
+            travel = move.level_mps * self._planner.delay_s()
+            far = abs(move.target_m - est.position_m) > travel
+            self._level = move.direction * move.level_mps if far else 0.0
+            out = ControlOutput(self._level, Mode.START, target_position_m=move.target_m,
+                                velocity_level_mps=move.level_mps)
         else:
-            switch, line_kind = self._decide_braking(move, st, drive, step), 'braking'
-        braking_point = self._braking_point(move, st, drive, tau0)
-        if self._mode in (Mode.START, Mode.CRUISE):
-            ahead = move.direction * (braking_point - self._position) / (move.level_mps * tau0)
-            when = self._due(ahead, step)
+            out = self._three_phase(move, est, t)
+        if (move.extra.get('planned') and self._machine.mode in (Mode.START, Mode.CRUISE)
+                and not move.stop_only):
+            if self._planner.pending is None:
+                held = self._plan_held = out.velocity_command_mps
+                self._request_plan(move, est, t, lambda _t, _state: held)
+        else:
+            self._planner.cancel()
+        return out
+
+    # -- planned motion ----------------------------------------------------------------
+    def _plans_move(self, est: Estimate) -> bool:
+        """
+        Return True if a move is planned as a minimum-time motion.
+
+        Always with ``strategy: minimum_time``; with ``three_phase`` where the three phases
+        cannot work: a hook with a rigged load (the second mode is neither in the phase
+        plane nor damped by it), or a drive that takes longer than 1.5 tau0 to reverse the
+        trolley (ramp and S-curve rounding; the start's last two switches are 0.5 tau0
+        apart).
+        """
+        cfg = self._config
+        if not cfg.drive_compensation:
+            return False
+        if cfg.strategy == 'minimum_time' or est.pendulum.rigged:
+            return True
+        tau0 = math.sqrt(est.pendulum_length_m / cfg.g_mps2)
+        drive = self._estimator.tracker.drive
+        return drive.ramp_time(-cfg.v_max_mps, 0.0, cfg.v_max_mps) > 1.5 * tau0
+
+    def _request_plan(self, move: Move, est: Estimate, t: float, set_points,
+                      hint_s: Optional[float] = None) -> None:
+        cfg = self._config
+        move.extra.pop('retarget', None)
+        now = CraneState(t, est.position_m, est.drive, tuple(est.pendulum_state))
+        drive = self._estimator.tracker.drive
+        plan_drive = None
+        if est.pendulum.rigged:
+            # Ramps whose rounding lasts one period of the fast mode do not excite it
+            # (the acceleration's spectrum is zero there): the motion leaves the hook's
+            # own swing alone instead of cancelling it on a model.
+            jerk = drive.accel * est.pendulum.omegas[1] / (2.0 * math.pi)
+            if jerk < drive.jerk:
+                plan_drive = Drive(drive.accel, jerk, drive.lag)
+        self._planner.request(PlanRequest(
+            move.target_m, cfg.v_max_mps, drive, est.pendulum.block,
+            cfg.max_sway_m, (cfg.rail_min_m, cfg.rail_max_m), now,
+            t + self._planner.delay_s(), self._step_s(), set_points, hint_s, plan_drive))
+
+    def _poll_plan(self, t: float) -> Optional[MotionPlan]:
+        """Return a plan that is due now and valid, or None (saying why not)."""
+        planner = self._planner
+        request = planner.pending
+        if request is None:
+            return None
+        if (self._drive_at_command is None
+                or request.set_points(self._t_command, self._drive_at_command) != self._command):
+            planner.cancel()  # the law did not send what the plan assumed: ask again
+            return None
+        started = time.perf_counter()
+        result = planner.poll(t)
+        if planner.mode == 'inline' and result is not None:
+            self._planning_in_step_s = time.perf_counter() - started
+        if result is None:
+            return None
+        if result == 'late':
+            self._move.extra['fallback'] = True
+            self._note(f'minimum-time plan not ready in time: three-phase law, a plan asked '
+                       f'again {planner.delay_s():.2f} s ahead')
+            return None
+        if result.plan is None:
+            self._move.extra['planned'] = False
+            self._note(f'no minimum-time plan ({result.failure}): three-phase law')
+            return None
+        self._note(f'minimum-time plan: {result.plan.time_s:.2f} s to the target, '
+                   f'planned in {result.planning_time_s:.2f} s')
+        return result
+
+    def _follow_plan(self, move: Move, est: Estimate, t: float) -> ControlOutput:
+        """Command the planned motion; re-plan on drift; judge the landing at its end."""
+        machine = self._machine
+        if move.stop_only:
+            self._planner.cancel()
+            self._motion = None
+            machine.transition('stop', t, self._strategy.expected_phase_s(est, move.level_mps))
+            return self._three_phase(move, est, t)
+        replan = self._poll_plan(t)
+        if replan is not None:
+            drift = move.extra.pop('drift', False)
+            if drift and replan.end_s > self._motion.end_s + REPLAN_MAX_DELAY_S:
+                move.extra['tolerance'] = 2.0 * move.extra.get('tolerance', 1.0)
+                self._note(f'a re-plan would arrive {replan.end_s - self._motion.end_s:.2f} '
+                           's later: the plan kept, the regulator takes the drift')
+            else:
+                self._motion = replan
+                machine.set_expected(t - machine.since_s + replan.plan.time_s)
+        motion = self._motion
+        if t >= motion.end_s - 1e-9:
+            self._level = 0.0
+            self._planner.cancel()
+            if not self._drive_at_rest(est, move.level_mps):
+                return ControlOutput(0.0, Mode.PLANNED, target_position_m=move.target_m,
+                                     velocity_level_mps=move.level_mps)
+            self._motion = None
+            return self._judge_landing(move, est, t)
+        command = motion.set_point(t, est.drive)
+        reason = self._replan_reason(move, motion, est, t)
+        if reason is not None:
+            self._note(reason + ': re-planned')
+            # Only a small drift may be left to the regulator (see REPLAN_MAX_DELAY_S).
+            move.extra['drift'] = move.extra.pop('drift_ratio', math.inf) < 3.0
+            self._drive_committed = False
+            self._request_plan(move, est, t, motion.set_point,
+                               max(0.05, motion.end_s - t - self._planner.delay_s()))
+        self._level = command
+        return ControlOutput(command, Mode.PLANNED, target_position_m=move.target_m,
+                             velocity_level_mps=move.level_mps)
+
+    def _replan_reason(self, move: Move, motion: MotionPlan, est: Estimate,
+                       t: float) -> Optional[str]:
+        """Return why the motion needs a new plan now, or None."""
+        if self._planner.pending is not None:
+            return None
+        if move.extra.get('retarget'):
+            return f'new target {move.target_m:g} m'
+        if motion.end_s - t < self._planner.delay_s() + REPLAN_MIN_REMAINING_S:
+            return None
+        error = est.position_m - motion.position_at(t)
+        pm = est.pendulum
+        omega = pm.omegas[0]
+        z = est.pendulum_state
+        if pm.rigged:
+            # The slow mode only: the plan leaves the fast one alone, and what the
+            # estimate sees of the hook's quick swing is mostly its noise.
+            eta, rate = pm.modal(np.asarray(z) - motion.plan.pendulum_state_at(
+                t - motion.t0_s))
+            sway_error = abs(pm.loads[0]) * math.hypot(eta[0], rate[0] / omega)
+        else:
+            sway = complex(pm.sway_m(z), pm.sway_rate_mps(z) / omega)
+            sway_error = abs(sway - motion.sway_state_at(t, omega))
+        scale = move.extra.get('tolerance', 1.0)
+        sway_limit = REPLAN_SWAY_RIGGED_M if pm.rigged else REPLAN_SWAY_M
+        ratio = max(abs(error) / REPLAN_POSITION_M, sway_error / sway_limit)
+        move.extra['drift_ratio'] = ratio
+        if abs(error) > scale * REPLAN_POSITION_M or sway_error > scale * sway_limit:
+            return (f'off the plan by {error * 1000:+.0f} mm and {sway_error * 1000:.0f} mm '
+                    'of sway')
+        return None
+
+    def _three_phase(self, move: Move, est: Estimate, t: float) -> ControlOutput:
+        strategy, machine = self._strategy, self._machine
+        mode = machine.mode
+        if move.stop_only and mode in (Mode.START, Mode.CRUISE):
+            machine.transition('stop', t, self._strategy.expected_phase_s(est, move.level_mps))
+            move.plan = None
+            mode = machine.mode
+        if mode is Mode.BRAKING and self._level == 0.0:
+            return self._after_final_stop(move, est, t)
+        # Braking, and the braking point in the cruise, plan for the cable length the hoist
+        # will reach during the braking: one pendulum for both, so they agree.
+        braking_length = (strategy.braking_length(est, move) if mode is not Mode.START
+                          else est.pendulum_length_m)
+        tau0, plane = strategy.units(est, move.level_mps, braking_length)
+        step = self._step_s() / tau0
+        st = strategy.phase_state(move, plane, est, self._level, braking_length)
+        if mode is Mode.START:
+            decision = strategy.decide_start(move, st, plane, step)
+            if decision.landed:
+                machine.transition('latched', t, self._cruise_expected(move, est))
+                miss = move.extra.pop('start_miss', None)
+                if miss is not None:
+                    self._note(f'the start reached the cruise with {miss * move.level_mps * tau0:.3f}'
+                               ' m of sway left: braked out at the end')
+        elif mode is Mode.CRUISE:
+            decision = Decision(1.0, None)
+        else:
+            decision = strategy.decide_braking(move, st, plane, step)
+        braking_point = math.nan
+        if machine.mode in (Mode.START, Mode.CRUISE) and not move.stop_only:
+            braking_point = strategy.braking_point(move, st, plane, est, tau0)
+            ahead = move.direction * (braking_point - est.position_m) / (move.level_mps * tau0)
+            when = strategy.due(ahead, step)
             if when is not None:
-                self._mode, switch, line_kind = Mode.BRAKING, (-1.0, when), 'braking'
+                machine.transition('brake', t, strategy.expected_phase_s(est, move.level_mps))
+                decision = Decision(-1.0, when)
                 # The braking point came from this very plan: it seeds the braking.
                 plan = move.brake_plan
                 move.plan = None if plan is None else (plan[0] - step, plan[1])
-        level, when = switch
-        set_point = self._timed_set_point(move, level, None if when is None else when / step,
-                                          step * tau0)
-        self._level = move.direction * level * move.level_mps
-        if self._mode is Mode.SETTLED:
-            return self._settle(move, set_point)
-        point = self._decision_point(st, drive)
-        line_phi = math.nan
-        if line_kind is not None:
-            line = (SwitchLine(self._config.switch_line, 'start') if line_kind == 'start'
-                    else self._braking_line(drive))
-            line_phi = line.phi_f(point.real)
-        return ControlOutput(set_point, self._mode, point.real, point.imag, line_phi,
-                             braking_point, move.target_m, move.level_mps)
+        set_point = self._timed(move, decision, step, step * tau0)
+        self._level = move.direction * decision.level * move.level_mps
+        point = strategy.decision_point(st, plane)
+        return ControlOutput(set_point, machine.mode, point.real, point.imag,
+                             decision.line_phi, braking_point, move.target_m, move.level_mps)
 
-    def _sway_amplitude_m(self, tau0: float) -> float:
-        """Return the estimated sway amplitude, m, as a load displacement (trolley at rest)."""
-        offset = self._cable.length * math.sin(self._observer.theta)
-        return math.hypot(offset, (self._observer.v_load - self._velocity) * tau0)
-
-    def _due(self, when: float, step: float) -> Optional[float]:
-        """
-        Return the in-sample time of a switch due ``when`` (tau0) from now, or None.
-
-        With sub-sample switching a switch due before the next sample is timed inside
-        this one; otherwise it falls on the nearest sample.
-        """
-        if self._config.subsample_switching:
-            return max(when, 0.0) if when < step else None
-        return 0.0 if when <= 0.5 * step else None
-
-    def _timed_set_point(self, move: _Move, level: float, fraction: Optional[float],
-                         period_s: float) -> float:
-        """
-        Return the set-point, m/s, that switches the drive at ``fraction`` of this sample.
-
-        The drive's ramp generator turns a set-point into a speed at its acceleration
-        limit, so a switch between two samples cannot be commanded as +-Vmax.  One
-        intermediate set-point, the ramp output the exact switch would have reached by
-        the next sample, puts the drive where the timed switch would (the ramp's path
-        inside the sample differs by a second-order amount).  Only the switching
-        sample carries it; all others are +-v_level or 0.
-        """
-        new = move.direction * level * move.level_mps
-        old = self._level
-        if new == old or not fraction:
+    def _timed(self, move: Move, decision: Decision, step: float, period_s: float) -> float:
+        """Return the set-point of this sample: the decision's level, its switch timed."""
+        new = move.direction * decision.level * move.level_mps
+        when = decision.when
+        if when is None or new == self._level:
+            return self._level if when is None else new
+        if not self._config.subsample_switching or not self._config.drive_compensation:
             return new
-        cfg = self._config
-        a, lag = cfg.drive_accel_limit_mps2, cfg.drive_lag_s
-        fraction = min(fraction, 1.0)
-        ref, vel = hold(a, lag, self._ref, self._velocity, old, fraction * period_s)
-        ref, vel = hold(a, lag, ref, vel, new, (1.0 - fraction) * period_s)
-        if not math.isinf(a):
-            return ref
-        if lag > 0.0:
-            decay = math.exp(-period_s / lag)
-            return (vel - self._velocity * decay) / (1.0 - decay)
-        return fraction * old + (1.0 - fraction) * new
+        fraction = when / step
+        drive = self._estimator.tracker.drive
+        return timed_set_point(drive, self._estimate.drive, self._level, new, fraction,
+                               period_s)
 
-    def _take_pending_target(self) -> None:
+    def _cruise_expected(self, move: Move, est: Estimate) -> float:
+        return abs(move.target_m - est.position_m) / move.level_mps
+
+    def _after_final_stop(self, move: Move, est: Estimate, t: float) -> ControlOutput:
+        """Braked with the final stop commanded: wait for the drive, then judge the landing."""
+        if not self._drive_at_rest(est, move.level_mps):
+            return ControlOutput(0.0, Mode.BRAKING, target_position_m=move.target_m,
+                                 velocity_level_mps=move.level_mps)
+        if move.stop_only:
+            self._machine.transition('rested', t)
+            self._move = None
+            self._apply_pending_config()
+            if self._pending_target is not None:
+                return self._decide(est, t)
+            return ControlOutput(0.0, Mode.IDLE)
+        return self._judge_landing(move, est, t)
+
+    def _judge_landing(self, move: Move, est: Estimate, t: float) -> ControlOutput:
+        cfg = self._config
+        error = est.position_m - move.target_m
+        amplitude = est.sway_amplitude_m
+        in_zone = abs(error) <= cfg.dead_zone_position_m and amplitude <= cfg.dead_zone_sway_m
+        if in_zone or not cfg.drive_compensation:
+            # (The paper's law as published ends in its dead zone, wherever that is.)
+            self._machine.transition('stopped', t)
+            return self._settled(move, est, t)
+        tau0 = math.sqrt(est.pendulum_length_m / cfg.g_mps2)
+        if abs(error) > CORRECTING_MOVE_UNITS * cfg.v_max_mps * tau0 + 0.05:
+            self._note(f'landed {error * 1000:+.0f} mm from the target: a correcting move')
+            self._move = None
+            self._start_move(move.target_m, est, t, corrections=move.corrections + 1)
+            return self._decide(est, t)
+        small = (abs(error) <= 2.0 * cfg.dead_zone_position_m
+                 and amplitude <= 2.0 * cfg.dead_zone_sway_m)
+        if (move.extra.get('planned') and math.isfinite(self._estimator.tracker.drive.jerk)
+                and move.corrections < MAX_PLANNED_CORRECTIONS and not small):
+            # An S-curve's rounding is a delay that grows with the command's swing: a
+            # linear feedback through it can pump the load up; a plan knows the rounding.
+            self._note(f'landed {error * 1000:+.1f} mm from the target with '
+                       f'{amplitude * 1000:.1f} mm of sway: a planned correcting move')
+            self._move = None
+            self._start_move(move.target_m, est, t, corrections=move.corrections + 1,
+                             planned=True)
+            return self._decide(est, t)
+        self._note(f'landed {error * 1000:+.1f} mm from the target with '
+                   f'{amplitude * 1000:.1f} mm of sway: terminal regulator')
+        self._enter_regulator(t, est, 'regulate')
+        return self._regulate(move, est, t)
+
+    def _drive_at_rest(self, est: Estimate, level_mps: float) -> bool:
+        r, rate, vel = est.drive
+        return (abs(r) <= AT_REST_FRACTION * level_mps and rate == 0.0
+                and abs(vel) <= AT_REST_FRACTION * level_mps)
+
+    def _enter_regulator(self, t: float, est: Estimate, event: str) -> None:
+        if self._machine.mode is Mode.REGULATING:
+            return
+        tau0 = math.sqrt(est.pendulum_length_m / self._config.g_mps2)
+        move = self._move
+        limit = self._regulator_limit(est)
+        expected = 12.0 * tau0 + abs(est.position_m - move.target_m) / max(limit, 1e-3)
+        self._machine.transition(event, t, expected)
+        self._in_zone_since = None
+
+    def _regulator_limit(self, est: Estimate) -> float:
+        d = est.drive_estimate
+        return self._regulator.limit_mps(est.omega_radps, d.accel_limit_mps2,
+                                         d.jerk_limit_mps3)
+
+    def _regulate(self, move: Move, est: Estimate, t: float) -> ControlOutput:
+        cfg = self._config
+        if move.stop_only:
+            target = est.position_m  # a stop: bring the load to rest where it is
+            move.target_m = target
+        error = est.position_m - move.target_m
+        in_zone = (abs(error) <= cfg.dead_zone_position_m
+                   and est.sway_amplitude_m <= cfg.dead_zone_sway_m
+                   and abs(est.velocity_mps) <= 0.02 * move.level_mps)
+        if in_zone:
+            self._in_zone_since = t if self._in_zone_since is None else self._in_zone_since
+            if t - self._in_zone_since >= SETTLE_HOLD_S:
+                self._level = 0.0
+                if move.stop_only:
+                    self._machine.transition('rested', t)
+                    self._move = None
+                    return ControlOutput(0.0, Mode.IDLE)
+                self._machine.transition('stopped', t)
+                return ControlOutput(0.0, Mode.SETTLED, target_position_m=move.target_m,
+                                     velocity_level_mps=move.level_mps)
+            # Inside the dead zone there is nothing to correct: a command now would only
+            # follow the estimate's noise.
+            self._level = 0.0
+            return ControlOutput(0.0, Mode.REGULATING, target_position_m=move.target_m,
+                                 velocity_level_mps=move.level_mps)
+        self._in_zone_since = None
+        peak = move.extra.setdefault('regulator_peak_m', max(est.sway_amplitude_m, 0.05))
+        if est.sway_amplitude_m > 3.0 * peak:
+            # The loop is pumping the load up (a drive far from its model): stopping the
+            # drive is safer than going on.
+            return self._latch_fault(
+                f'terminal regulator diverging: sway amplitude {est.sway_amplitude_m:.2f} m '
+                f'against {peak:.2f} m when it took over; drive stopped', t)
+        d = est.drive_estimate
+        # An S-curve delays a swing within the regulator's limit by up to tau0 / 8.
+        tau0 = 1.0 / est.omega_radps
+        lag = d.lag_s + (0.125 * tau0 if math.isfinite(d.jerk_limit_mps3) else 0.0)
+        command = self._regulator.command(error, est.velocity_mps, est.pendulum,
+                                          est.pendulum_state, lag, self._regulator_limit(est))
+        self._level = command
+        return ControlOutput(command, Mode.REGULATING, target_position_m=move.target_m,
+                             velocity_level_mps=move.level_mps)
+
+    def _settled(self, move: Move, est: Estimate, t: float) -> ControlOutput:
+        """At rest at the end point: hold 0; a load that drifts out is regulated in again."""
+        cfg = self._config
+        self._level = 0.0
+        error = est.position_m - move.target_m
+        drifted = (abs(error) > 2.0 * cfg.dead_zone_position_m
+                   or est.sway_amplitude_m > 2.0 * cfg.dead_zone_sway_m)
+        if not drifted:
+            self._drift_since = None
+        elif self._drift_since is None:
+            self._drift_since = t
+        # Out for SETTLE_HOLD_S on end: one noisy estimate is no drift.
+        if (drifted and t - self._drift_since >= SETTLE_HOLD_S
+                and self._drive_at_rest(est, move.level_mps)):
+            self._note(f'settled load drifted ({error * 1000:+.1f} mm, '
+                       f'{est.sway_amplitude_m * 1000:.1f} mm sway): terminal regulator')
+            self._enter_regulator(t, est, 'regulate')
+            return self._regulate(move, est, t)
+        self._apply_pending_config()
+        return ControlOutput(0.0, Mode.SETTLED, target_position_m=move.target_m,
+                             velocity_level_mps=move.level_mps)
+
+    def _apply_pending_config(self) -> None:
+        if self._next_config is not None:
+            move, self._move = self._move, None
+            self._apply_config(self._next_config)
+            self._move = move
+
+    # -- targets -----------------------------------------------------------------------
+    def _take_pending_target(self, est: Estimate, t: float) -> None:
         target = self._pending_target
         if target is None:
             return
         move = self._move
-        if move is None or self._mode is Mode.SETTLED:
+        mode = self._machine.mode
+        if move is None or mode in (Mode.SETTLED, Mode.REGULATING):
             self._pending_target = None
-            self._start_move(target)
+            self._move = None
+            self._start_move(target, est, t)
             return
         if move.stop_only:
             return  # a braking to rest is under way; the target starts after it
-        same_way = (target - self._position) * move.direction > 0
-        if same_way and self._mode in (Mode.START, Mode.CRUISE):
-            tau0, drive = self._units(move.level_mps)
-            st = self._phase_state(move, drive)
-            stop_at = self._stopping_position(move, st, drive, tau0)
+        if mode is Mode.PLANNED or (move.extra.get('planned') and mode is Mode.START):
+            move.target_m = target  # the motion is planned again for it
+            move.extra['retarget'] = True
+            self._pending_target = None
+            self._planner.cancel()
+            return
+        same_way = (target - est.position_m) * move.direction > 0
+        if same_way and mode in (Mode.START, Mode.CRUISE):
+            tau0, plane = self._strategy.units(est, move.level_mps)
+            st = self._strategy.phase_state(move, plane, est, self._level)
+            stop_at = self._strategy.stopping_position(move, st, plane, est, tau0)
             if (target - stop_at) * move.direction >= 0:
                 move.target_m = target  # still ahead of where braking now would stop
                 self._pending_target = None
                 return
         # Behind the stopping point or the other way: brake to rest first.
         move.stop_only = True
-        if self._mode in (Mode.START, Mode.CRUISE):
-            self._mode = Mode.BRAKING
-            move.plan = None
+        move.target_m = math.nan
 
-    def _start_move(self, target: float) -> None:
-        if self._next_config is not None:
-            self._apply_config(self._next_config)
+    def _start_move(self, target: float, est: Estimate, t: float, corrections: int = 0,
+                    planned: bool = False) -> None:
+        self._apply_pending_config()
         cfg = self._config
-        distance = abs(target - self._position)
-        if distance <= cfg.dead_zone_position_m:
-            self._move = _Move(target, 1.0 if target >= self._position else -1.0, cfg.v_max_mps)
-            self._mode = Mode.SETTLED
+        distance = abs(target - est.position_m)
+        direction = 1.0 if target >= est.position_m else -1.0
+        if distance <= 2.0 * cfg.dead_zone_position_m and not planned:
+            # Nothing to travel: the regulator holds the load in (or finds it settled).
+            self._move = Move(target, direction, cfg.v_max_mps, started_s=t,
+                              budget_s=12.0 * math.sqrt(est.pendulum_length_m / cfg.g_mps2))
+            self._enter_regulator(t, est, 'regulate')
             return
-        direction = 1.0 if target > self._position else -1.0
-        level = self._velocity_level(distance)
-        self._move = _Move(target, direction, level)
-        self._mode = Mode.START
-
-    def _velocity_level(self, distance: float) -> float:
-        """
-        Velocity level, m/s, for a move of ``distance`` (m).
-
-        Vmax if the move is long enough for start, a short cruise and braking at Vmax;
-        otherwise the level at which they exactly fit (a fixed point: the drive's
-        effect on the travel depends weakly on the level).
-        """
-        cfg = self._config
-        level = cfg.v_max_mps
-        for _ in range(4):
-            tau0, drive = self._units(level)
-            need = self._full_move_travel(drive) * level * tau0
-            if need <= distance and level == cfg.v_max_mps:
-                return level
-            level = min(cfg.v_max_mps, level * distance / need)
-        return level
-
-    def _full_move_travel(self, drive: DrivePhase) -> float:
-        """Travel (v_level tau0) of start from rest + SHORT_MOVE_CRUISE + braking."""
-        rest = drive.state(0.0, 0.0, 0.0, 0.0, 0.0)
-        up = drive.switch(rest, 1.0)
-        plan = drive.two_switch_plan(up, -1.0, 1.0) or (math.acos(0.25), math.acos(0.875))
-        cruise = drive.hold(drive.run(up, (1.0, -1.0), plan, 1.0), SHORT_MOVE_CRUISE)
-        bplan = (drive.two_switch_plan(drive.switch(cruise, -1.0), 1.0, 0.0)
-                 or (math.acos(0.875), math.acos(0.25)))
-        return drive.travel(rest, (1.0, -1.0, 1.0, -1.0, 1.0),
-                            (plan[0], plan[1], SHORT_MOVE_CRUISE, bplan[0], bplan[1]), 0.0)
-
-    def _stopping_position(self, move: _Move, st: PhaseState, drive: DrivePhase,
-                           tau0: float) -> float:
-        """Trolley position, m, where braking begun now would end."""
-        travel = self._braking_travel(move, st, drive) * move.level_mps * tau0
-        return self._position + move.direction * travel
-
-    def _braking_travel(self, move: _Move, st: PhaseState, drive: DrivePhase) -> float:
-        """Travel (v_level tau0) of braking begun now from this state."""
-        if not self._config.drive_compensation:
-            # The paper: braking distance computed in advance, no sway assumed.
-            return nominal_braking_travel(math.inf, 0.0)
-        plan = drive.two_switch_plan(drive.switch(st, -1.0), 1.0, 0.0, guess=move.brake_plan)
-        move.brake_plan = plan  # it drifts slowly in cruise: the next sample's warm start
-        if plan is None:
-            return nominal_braking_travel(drive.accel, drive.lag)
-        return drive.travel(st, (-1.0, 1.0), plan, 0.0)
-
-    def _braking_point(self, move: _Move, st: PhaseState, drive: DrivePhase,
-                       tau0: float) -> float:
-        if self._mode not in (Mode.START, Mode.CRUISE) or math.isnan(move.target_m):
-            return math.nan
-        unit = move.level_mps * tau0
-        if abs(move.target_m - self._position) > BRAKING_HORIZON * unit:
-            # Far from the target the braking point is only reported: the nominal one
-            # (from cruise without sway) will do, refreshed as the cable length changes.
-            length = self._cable.length
-            if move.nominal is None or abs(move.nominal[0] - length) > 0.005 * length:
-                move.nominal = (length, nominal_braking_travel(drive.accel, drive.lag))
-            travel = move.nominal[1]
-        else:
-            travel = self._braking_travel(move, st, drive)
-        return move.target_m - move.direction * travel * unit
-
-    def _relay(self, mode: str, st: PhaseState, drive: DrivePhase, step: float) -> float:
-        """Apply the paper's comparator to the decision point, read half a sample ahead."""
-        line = (SwitchLine(self._config.switch_line, 'start') if mode == 'start'
-                else self._braking_line(drive))
-        point = self._decision_point(st, drive)
-        if self._config.drive_compensation and st.level != 0.0:
-            # Switching at the sample nearest the crossing, not the one after it.
-            point = st.level + (point - st.level) * cmath.exp(-0.5j * step)
-        return line.relay(point.real, point.imag)
-
-    # The decisions return (level, when): the level to hold from now on, and the time
-    # (tau0) into this sample at which to switch to it, or None for "no switch now".
-    def _decide_start(self, move: _Move, st: PhaseState, drive: DrivePhase,
-                      step: float) -> Tuple[float, Optional[float]]:
-        cfg = self._config
-        if st.level == 1.0 and abs(st.zc) <= cfg.cruise_tolerance:
-            self._mode = Mode.CRUISE
-            return 1.0, None
-        if not cfg.drive_compensation:
-            # The paper's dead zone: within the tolerance of (1, 0), on whichever arc, the
-            # start is over.
-            if abs(st.point - 1.0) <= cfg.cruise_tolerance:
-                self._mode = Mode.CRUISE
-                return 1.0, 0.0
-            return self._relay('start', st, drive, step), 0.0
-        decision = self._terminal(move, st, drive, step, 1.0)
-        if decision is None:
-            return self._relay('start', st, drive, step), 0.0
-        level, at, residual = decision
-        if level == 1.0 and at is not None and residual <= cfg.cruise_tolerance:
-            self._mode = Mode.CRUISE
-        return level, at
-
-    def _decide_braking(self, move: _Move, st: PhaseState, drive: DrivePhase,
-                        step: float) -> Tuple[float, Optional[float]]:
-        cfg = self._config
-        if not cfg.drive_compensation:
-            tau0 = math.sqrt(self._cable.length / cfg.g_mps2)
-            radius = max(cfg.dead_zone_sway_m / (move.level_mps * tau0), 1.5 * step)
-            if st.level != 0.0 and abs(st.point) <= radius:
-                self._mode = Mode.SETTLED
-                return 0.0, 0.0
-            return self._relay('braking', st, drive, step), 0.0
-        decision = self._terminal(move, st, drive, step, 0.0)
-        if decision is None:
-            return self._relay('braking', st, drive, step), 0.0
-        level, at, _ = decision
-        if level == 0.0:
-            self._mode = Mode.SETTLED
-        return level, at
-
-    def _terminal(self, move: _Move, st: PhaseState, drive: DrivePhase, step: float,
-                  final: float) -> Optional[Tuple[float, Optional[float], float]]:
-        """
-        Decide from the terminal plans of a phase ending at level ``final``.
-
-        Two candidates: the last switch to ``final`` from the current arc (its best
-        moment), and the two-switch plan through the other level.  The one that ends
-        the phase sooner wins; a last arc that clearly lands (small residual, within
-        half a period) is taken without solving the plan.  Returns (level to hold, time
-        into this sample to switch or None, residual of a last switch), or None when
-        neither exists (the relay decides).
-        """
-        c = st.level
-        if c == 0.0:
-            return None
-        last = None
-        if c != final:
-            when, residual = drive.best_final_switch(st, final, FINAL_SWITCH_RADIUS)
-            if residual <= FINAL_SWITCH_RADIUS:
-                last = (when, residual)
-        plan = None
-        if -c != final and not (last is not None and last[1] <= LANDING_RADIUS
-                                and last[0] <= math.pi):
-            plan = drive.two_switch_plan(st, -c, final, guess=move.plan)
-        if plan is not None and (last is None or plan[0] + plan[1] < last[0]):
-            at = self._due(plan[0], step)
-            move.plan = (plan[0] - step, plan[1]) if at is None else None
-            return (c, None, math.nan) if at is None else (-c, at, math.nan)
-        move.plan = None
-        if last is None:
-            return None
-        at = self._due(last[0], step)
-        return (c, None, last[1]) if at is None else (final, at, last[1])
-
-    def _settle(self, move: _Move, set_point: float = 0.0) -> ControlOutput:
-        """
-        At rest at the end point: hold 0, and correct what the dead zone does not accept.
-
-        A residual sway over twice ``dead_zone_sway_m`` (left by a wrong cable-length
-        reading, say) is braked out at a velocity level that puts it on the braking
-        line's scale; then a position error over twice ``dead_zone_position_m`` makes a
-        short correcting move.  At most MAX_CORRECTIONS such manoeuvres per target, so
-        sensor noise above the dead zone cannot keep the crane busy.
-        """
-        cfg = self._config
-        self._level = 0.0
-        if move.stop_only:
-            # Braked to rest for a new target (or a stop request): go on from here.
-            self._move = None
-            self._mode = Mode.IDLE if self._pending_target is None else Mode.SETTLED
-            if self._pending_target is not None:
-                self._take_pending_target()
-                return self._decide()
-            return ControlOutput(set_point, Mode.IDLE)
-        error = move.target_m - self._position
-        # The drive has stopped when its ramp is at 0 and its lag has decayed: a
-        # manoeuvre started earlier would see the stop's own transient as sway.
-        drive_at_rest = self._ref == 0.0 and self._settling < 0.002 * move.level_mps
-        # The paper's law as published ends in its dead zone; the corrections are ours.
-        if drive_at_rest and move.corrections < MAX_CORRECTIONS and cfg.drive_compensation:
-            tau0 = math.sqrt(self._cable.length / cfg.g_mps2)
-            amplitude = self._sway_amplitude_m(tau0)
-            if amplitude > 2.0 * cfg.dead_zone_sway_m:
-                level = min(cfg.v_max_mps, amplitude / tau0)
-                self._move = _Move(move.target_m, move.direction, level,
-                                   corrections=move.corrections + 1)
-                self._mode = Mode.BRAKING
-                return self._decide()
-            if abs(error) > 2.0 * cfg.dead_zone_position_m:
-                self._move = None
-                self._start_move(move.target_m)
-                if self._move is not None:
-                    self._move.corrections = move.corrections + 1
-                return self._decide()
-        if self._next_config is not None and drive_at_rest:
-            self._apply_config(self._next_config)
-        return ControlOutput(set_point, Mode.SETTLED, target_position_m=move.target_m,
-                             velocity_level_mps=move.level_mps)
+        level = self._strategy.velocity_level(distance, est)
+        phase_s = self._strategy.expected_phase_s(est, level)
+        budget = 1.5 * (distance / level + 2.0 * phase_s) + 2.0
+        self._move = Move(target, direction, level, started_s=t, budget_s=budget,
+                          corrections=corrections)
+        self._move.extra['planned'] = planned or self._plans_move(est)
+        self._planner.cancel()
+        self._motion = None
+        self._level = 0.0 if self._machine.mode is not Mode.REGULATING else self._level
+        self._machine.transition('target', t, phase_s)

@@ -12,27 +12,28 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-Drive-aware terminal planning in the phase plane ("lines computed for the drive").
+The terminal planner: the last switches of a phase, solved for the drive in the phase plane.
 
-The ideal relay assumes the trolley speed jumps.  A real drive ramps (acceleration
-limit) and lags, so a reversal commanded on the ideal switch line lands the phase point
-off the last arc, and the relay limit-cycles around the line.  This module keeps the
-relay's geometry but predicts the drive exactly.
+The ideal relay assumes the trolley speed jumps.  A real drive ramps (acceleration and
+jerk limits) and lags, so a reversal commanded on the ideal switch line lands the phase
+point off the last arc and the relay limit-cycles around the line.  This module keeps
+the relay's geometry but predicts the drive exactly (:class:`~antisway_ros.core.drive.
+Drive`, here in phase-plane units: velocities / v_level, time / tau0).
 
 Equivalent state
 ----------------
-Let ``z = psi + j phi`` and ``u`` the actual (lagging) trolley velocity, both in units
-of the velocity level.  From the linear model ``z' = -j z + j u``, the vector from the
-circle centre ``Z = z - u`` obeys ``Z(t) = e^{-jt} (Z(0) - int_0^t u'(s) e^{js} ds)``.
-If the command ``c`` is held, the drive's whole future response is known in closed
-form (:func:`antisway_ros.core.drive.hold_response`, ``I(c)``), so
+Let ``z = psi + j phi`` and ``u`` the actual (lagging) trolley velocity.  From the
+linear model ``z' = -j (z - u)``, the vector from the circle centre ``Z = z - u`` obeys
+``Z(t) = e^{-jt} (Z(0) - int_0^t u'(s) e^{js} ds)``.  Holding the command ``c``, the
+drive's whole future response ``I(c)`` is known in closed form (:meth:`Drive.response`),
+so
 
     Zc = Z - I(c)          (the equivalent state for command c)
 
 is the state an ideal drive would have to give the same motion once the real drive has
 settled: it rotates rigidly, ``Zc(t + tau) = e^{-j tau} Zc(t)``, and a change of
-command from c to c' moves it by ``I(c) - I(c')`` evaluated at the drive's state at
-that instant (mid-ramp included).  Propagation is therefore exact for the linear model
+command from c to c' moves it by ``I(c) - I(c')`` evaluated at the drive's state at that
+instant (mid-ramp included).  Propagation is therefore exact for the linear pendulum
 with this drive, for any sequence of commands, at the cost of a few complex numbers.
 
 Terminal plan
@@ -40,8 +41,11 @@ Terminal plan
 The last two arcs of a time-optimal manoeuvre are solved for directly: hold the current
 level for tau1, the other level for tau2, then switch to the final level (cruise +1 at
 the end of the start, 0 at the end of braking) with the equivalent state exactly zero
-(no residual sway).  Two real equations, two unknowns, Newton from the ideal geometry.
-The last switch itself is taken at the sample nearest the closest approach.
+(no residual sway): two real equations, two unknowns, Newton.  It starts from the
+previous sample's plan, else from the closed-form geometry of a drive that has settled
+before each switch (each switch then moves ``Zc`` by a fixed complex step, and the plan
+is the intersection of two circles), else from a coarse grid.  Every search here has a
+bounded number of evaluations, whatever the drive's settle time.
 """
 
 import cmath
@@ -49,11 +53,19 @@ from dataclasses import dataclass
 import math
 from typing import Optional, Sequence, Tuple
 
-from .drive import hold, hold_deficit, hold_response
+from .drive import Drive, DriveState
 
-__all__ = ['DrivePhase', 'PhaseState', 'clockwise_angle']
+__all__ = ['PhasePlane', 'PhaseState', 'clockwise_angle']
 
 TWO_PI = 2.0 * math.pi
+#: Samples of the residual while the drive still settles (the search for a last switch).
+_SCAN_POINTS = 24
+#: Golden-section refinements of that search.
+_GOLDEN_STEPS = 14
+#: RK4 step of the non-linear check of a plan, tau0.
+_NONLINEAR_STEP = 0.1
+#: Most evaluations of one Newton solve of a two-switch plan.
+_NEWTON_EVALUATIONS = 40
 
 
 def clockwise_angle(point: complex, to: complex, centre: complex) -> float:
@@ -65,72 +77,78 @@ def clockwise_angle(point: complex, to: complex, centre: complex) -> float:
 @dataclass(frozen=True)
 class PhaseState:
     """
-    Equivalent state for the current command, plus the drive's state.
-
-    All in phase-plane units: velocities / v_level, time / tau0.
+    Equivalent state for the held command, with the drive's state (phase-plane units).
 
     Attributes
     ----------
     zc : complex
-        Equivalent state for the command ``level`` (see module docstring).
+        Equivalent state for the command ``level`` (see the module docstring).
     level : float
-        The command now held.
-    ref : float
-        Drive ramp-generator output.
-    vel : float
-        Actual trolley velocity.
+        The command now held, in units of the velocity level.
+    drive : tuple
+        The drive's state (r, r', V) in phase-plane units.
 
     """
 
     zc: complex
     level: float
-    ref: float
-    vel: float
+    drive: DriveState
 
     @property
     def point(self) -> complex:
         """Return the ideal-equivalent phase point ``level + zc`` (psi + j phi)."""
         return self.level + self.zc
 
+    @property
+    def velocity(self) -> float:
+        """Return the trolley velocity, in units of the velocity level."""
+        return self.drive[2]
 
-class DrivePhase:
+
+class PhasePlane:
     """
     The drive in phase-plane units for one velocity level and cable length.
 
-    Parameters
-    ----------
-    accel : float
-        Acceleration limit / (v_level / tau0); ``math.inf`` for an ideal ramp.
-    lag : float
-        Speed-loop time constant / tau0.
-
+    ``drive`` is the :class:`~antisway_ros.core.drive.Drive` scaled to those units
+    (tau0 ``tau0_s`` seconds and the level).  ``sway_scale`` is the sway angle (rad) of
+    a unit of phi, ``v_level / sqrt(g L)``: the size of the pendulum's non-linearity
+    (:meth:`nonlinear_miss`).
     """
 
-    def __init__(self, accel: float, lag: float):
-        self.accel = accel
-        self.lag = lag
+    def __init__(self, drive: Drive, tau0_s: float = math.nan, sway_scale: float = 0.0):
+        self.drive = drive
+        self.tau0_s = tau0_s
+        self.sway_scale = sway_scale
+        self._step_gain = {}
+
 
     # -- exact propagation -------------------------------------------------------------
-    def state(self, psi: float, phi: float, vel: float, ref: float, level: float) -> PhaseState:
+    def state(self, psi: float, phi: float, drive: DriveState, level: float) -> PhaseState:
         """Build the equivalent state from a phase point and the drive's state."""
-        z = complex(psi - vel, phi)
-        return PhaseState(z - hold_response(self.accel, self.lag, ref, vel, level),
-                          level, ref, vel)
+        z = complex(psi - drive[2], phi)
+        return PhaseState(z - self.drive.response(drive, level), level, drive)
 
     def hold(self, s: PhaseState, tau: float) -> PhaseState:
-        """Hold the current command for tau (exact)."""
-        if tau <= 0.0:
+        """
+        Hold the current command for tau (exact).
+
+        A small negative tau (a switch just overdue) turns the equivalent state back and
+        keeps the drive: that keeps a plan's residual smooth through tau = 0, so Newton
+        can find the plan whose first switch is now.
+        """
+        if tau == 0.0:
             return s
-        ref, vel = hold(self.accel, self.lag, s.ref, s.vel, s.level, tau)
-        return PhaseState(s.zc * cmath.exp(-1j * tau), s.level, ref, vel)
+        if tau < 0.0:
+            return PhaseState(s.zc * cmath.exp(-1j * tau), s.level, s.drive)
+        return PhaseState(s.zc * cmath.exp(-1j * tau), s.level,
+                          self.drive.advance(s.drive, s.level, tau))
 
     def switch(self, s: PhaseState, level: float) -> PhaseState:
         """Change the command to ``level`` now (exact, also mid-ramp)."""
         if level == s.level:
             return s
-        jump = (hold_response(self.accel, self.lag, s.ref, s.vel, s.level)
-                - hold_response(self.accel, self.lag, s.ref, s.vel, level))
-        return PhaseState(s.zc + jump, level, s.ref, s.vel)
+        jump = self.drive.response(s.drive, s.level) - self.drive.response(s.drive, level)
+        return PhaseState(s.zc + jump, level, s.drive)
 
     def run(self, s: PhaseState, levels: Sequence[float], durations: Sequence[float],
             final: float) -> PhaseState:
@@ -142,74 +160,158 @@ class DrivePhase:
     def travel(self, s: PhaseState, levels: Sequence[float], durations: Sequence[float],
                final: float = 0.0) -> float:
         """
-        Return the trolley travel of a plan that ends at rest, in units v_level tau0.
+        Return the trolley travel of a plan that ends at rest (``final`` 0), v_level tau0.
 
         Exact for the drive: over a held segment the travel is ``c tau`` minus the change
-        of the deficit :func:`antisway_ros.core.drive.hold_deficit`.
+        of the travel owed (:meth:`Drive.deficit`); after the final stop the trolley
+        still rolls ``-deficit(0)``.
         """
-        dist = 0.0
+        dist, drive, d = 0.0, s.drive, self.drive
         for level, tau in zip(levels, durations):
-            s = self.switch(s, level)
-            before = hold_deficit(self.accel, self.lag, s.ref, s.vel, level)
-            s = self.hold(s, tau)
-            after = hold_deficit(self.accel, self.lag, s.ref, s.vel, level)
-            dist += level * tau - before + after
-        s = self.switch(s, final)
-        return dist - hold_deficit(self.accel, self.lag, s.ref, s.vel, final)
+            before = d.deficit(drive, level)
+            drive = d.advance(drive, level, tau)
+            dist += level * tau - before + d.deficit(drive, level)
+        return dist - d.deficit(drive, final)
+
+    def step_gain(self, size: float) -> complex:
+        """
+        Return G with response = size G of a settled drive to a step of ``size`` levels.
+
+        The ramp makes the drive non-linear: a larger step takes longer, so G depends on
+        the step's size (a reversal is a step of 2, the final stop one of 1).
+        """
+        key = abs(size)
+        gain = self._step_gain.get(key)
+        if gain is None:
+            gain = self.drive.response((0.0, 0.0, 0.0), key) / key
+            self._step_gain[key] = gain
+        return gain
+
+    def settle_time(self, s: PhaseState) -> float:
+        """Return the time until the drive has practically settled at the held command."""
+        return self.drive.settle_time(s.drive, s.level)
 
     def longest_arc(self) -> float:
         """
         Return the longest arc a plan may hold, tau0.
 
         Half a period for an ideal drive (Pontryagin); a drive still ramping through a
-        reversal stretches the arc by the reversal's duration.
+        reversal stretches the arc by the reversal's duration and lag.
         """
-        reversal = 0.0 if math.isinf(self.accel) else 2.0 / self.accel
-        return math.pi + 0.5 + reversal + 8.0 * self.lag
+        reversal = self.drive.ramp_time(1.0, 0.0, -1.0)
+        return math.pi + 0.5 + reversal + 8.0 * self.drive.lag
 
-    def settle_time(self, s: PhaseState) -> float:
-        """Time until the drive has (practically) settled at the held command."""
-        ramp = 0.0 if math.isinf(self.accel) else abs(s.level - s.ref) / self.accel
-        return ramp + 8.0 * self.lag
+    def nonlinear_miss(self, s: PhaseState, levels: Sequence[float],
+                       durations: Sequence[float], final: float) -> complex:
+        """
+        Return how far the non-linear pendulum ends from the linear model, phase units.
+
+        The plan (each level for its duration, then ``final`` until the drive settles)
+        is integrated on the full pendulum, which in these units reads ``theta'' = -k u'
+        cos(theta) - sin(theta)`` with ``k`` the sway scale and ``theta = -k phi``, and on
+        the linear one (``-k u' - theta``) by the same RK4 steps, so that their difference
+        is free of the steps' error; it is returned as an equivalent state at the final
+        switch.  A plan that aims its linear end at minus this lands the real load at
+        rest: at 2 m/s on a 10 m cable the sway reaches 0.15 rad, where the linear
+        model's stop is 2-3 cm long.
+        """
+        k = self.sway_scale
+        if k == 0.0:
+            return 0j
+        drive = self.drive
+        u0 = s.drive[2]
+        z = s.zc + drive.response(s.drive, s.level) + u0
+        theta = -k * z.imag
+        y = [theta, k * (z.real - u0) / math.cos(theta), theta, k * (z.real - u0)]
+        state = s.drive
+        settle = self.settle_time(self.run(s, levels, durations, final))
+        for level, tau in list(zip(levels, durations)) + [(final, settle)]:
+            state = self._integrate(y, state, level, tau)
+        miss = complex((y[1] * math.cos(y[0]) - y[3]) / k, (y[2] - y[0]) / k)
+        return miss * cmath.exp(1j * settle)
+
+    def _integrate(self, y, state, level: float, tau: float):
+        """
+        Advance y = [theta, theta', linear theta, linear theta'] by RK4 over tau.
+
+        Holding ``level`` from the drive ``state``; returns the drive's state after.
+        """
+        drive, k, lag = self.drive, self.sway_scale, self.drive.lag
+        if tau <= 0.0:
+            return state
+        knots, t = [0.0], 0.0
+        for piece, *_ in drive.pieces(state[0], state[1], level)[:-1]:
+            t += piece
+            if t < tau:
+                knots.append(t)
+        knots.append(tau)
+
+        def accel(u_time):
+            r, rate, vel = drive.advance(state, level, u_time)
+            return rate if lag == 0.0 else (r - vel) / lag
+
+        def rhs(v, acc):
+            return (v[1], -k * acc * math.cos(v[0]) - math.sin(v[0]),
+                    v[3], -k * acc - v[2])
+
+        for a, b in zip(knots, knots[1:]):
+            n = max(1, math.ceil((b - a) / _NONLINEAR_STEP))
+            h = (b - a) / n
+            for i in range(n):
+                t0 = a + i * h
+                # Inside a piece: the one-sided acceleration at its edges.
+                a0, am, a1 = accel(t0 + 1e-9), accel(t0 + 0.5 * h), accel(t0 + h - 1e-9)
+                k1 = rhs(y, a0)
+                k2 = rhs([v + 0.5 * h * d for v, d in zip(y, k1)], am)
+                k3 = rhs([v + 0.5 * h * d for v, d in zip(y, k2)], am)
+                k4 = rhs([v + h * d for v, d in zip(y, k3)], a1)
+                for j in range(4):
+                    y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        return drive.advance(state, level, tau)
 
     # -- the terminal plan -------------------------------------------------------------
-    def residual_after(self, s: PhaseState, tau: float, final: float) -> complex:
-        """Equivalent state after holding for tau, then switching to ``final``."""
-        return self.switch(self.hold(s, tau), final).zc
+    def residual_after(self, s: PhaseState, tau: float, final: float,
+                       target: complex = 0j) -> complex:
+        """Equivalent state after holding for tau, then switching to ``final``, less target."""
+        return self.switch(self.hold(s, tau), final).zc - target
 
     def two_switch_plan(self, s: PhaseState, second: float, final: float,
                         guess: Optional[Tuple[float, float]] = None,
-                        max_first: float = TWO_PI) -> Optional[Tuple[float, float]]:
+                        max_first: float = TWO_PI,
+                        target: complex = 0j) -> Optional[Tuple[float, float]]:
         """
-        Solve hold(current, tau1), hold(second, tau2), switch to final -> zero residual.
+        Solve hold(current, tau1), hold(second, tau2), switch to final -> residual target.
 
-        Returns (tau1, tau2) with tau1 >= -0.05 and 0 <= tau2 <= the longest last arc
-        (:meth:`longest_arc`), or None when no such plan exists from this state (the
-        relay then decides).  Newton starts
-        from ``guess`` (the previous sample's plan), else from the ideal geometry, else
-        from the best point of a coarse grid: a slow drive moves the solution far from
-        the ideal one.
+        ``target`` is the equivalent state to end at: 0, no residual sway, unless a
+        correction for the pendulum's non-linearity asks for an offset
+        (:meth:`nonlinear_miss`).  Returns (tau1, tau2) with -0.05 <= tau1 <=
+        ``max_first`` and 0 <= tau2 <= the longest arc (:meth:`longest_arc`), or None
+        when Newton finds no such plan from ``guess``, the settled-drive geometry or the
+        best point of a coarse grid.
         """
-        seeds = [guess] if guess is not None else []
-        seeds.append(self._ideal_guess(s, second, final))
-        for seed in seeds:
+        tried = []
+        for seed in (guess, self._settled_guess(s, second, final, target)):
             if seed is not None:
-                plan = self._newton(s, second, final, seed, max_first)
+                tried.append(seed)
+                plan = self._newton(s, second, final, seed, max_first, target)
                 if plan is not None:
                     return plan
-        return self._newton(s, second, final, self._grid_guess(s, second, final), max_first)
+        seed = self._grid_guess(s, second, final, max_first, target)
+        if any(abs(seed[0] - t[0]) + abs(seed[1] - t[1]) < 1e-6 for t in tried):
+            return None
+        return self._newton(s, second, final, seed, max_first, target)
 
     def _newton(self, s: PhaseState, second: float, final: float, seed: Tuple[float, float],
-                max_first: float) -> Optional[Tuple[float, float]]:
-        x = [seed[0], seed[1]]
+                max_first: float, target: complex = 0j) -> Optional[Tuple[float, float]]:
+        x0, x1 = seed
         levels = (s.level, second)
-        for _ in range(12):
-            f = self.run(s, levels, x, final).zc
-            if abs(f) < 1e-11:
-                break
+        f = self.run(s, levels, (x0, x1), final).zc - target
+        evaluations = 1
+        while abs(f) >= 1e-11 and evaluations < _NEWTON_EVALUATIONS:
             eps = 1e-6
-            f1 = self.run(s, levels, (x[0] + eps, x[1]), final).zc
-            f2 = self.run(s, levels, (x[0], x[1] + eps), final).zc
+            f1 = self.run(s, levels, (x0 + eps, x1), final).zc - target
+            f2 = self.run(s, levels, (x0, x1 + eps), final).zc - target
+            evaluations += 2
             a, c = (f1.real - f.real) / eps, (f1.imag - f.imag) / eps
             b, d = (f2.real - f.real) / eps, (f2.imag - f.imag) / eps
             det = a * d - b * c
@@ -217,89 +319,127 @@ class DrivePhase:
                 return None
             dx0 = (d * f.real - b * f.imag) / det
             dx1 = (-c * f.real + a * f.imag) / det
-            # Damped step: a Newton step longer than a quarter period leaves the branch.
+            # Damped: no step longer than a quarter period, and halved until the residual
+            # falls (a full step can jump to another branch of the plan, a longer one).
             scale = min(1.0, 0.8 / max(abs(dx0), abs(dx1), 1e-300))
-            x = [x[0] - scale * dx0, x[1] - scale * dx1]
-        else:
+            while evaluations < _NEWTON_EVALUATIONS:
+                y0, y1 = x0 - scale * dx0, x1 - scale * dx1
+                g = self.run(s, levels, (y0, y1), final).zc - target
+                evaluations += 1
+                if abs(g) < abs(f):
+                    x0, x1, f = y0, y1, g
+                    break
+                scale *= 0.5
+            else:
+                break
+        if abs(f) > 1e-8 or not (-0.05 <= x0 <= max_first) or not (
+                0.0 <= x1 <= self.longest_arc()):
             return None
-        f = self.run(s, levels, x, final).zc
-        if abs(f) > 1e-8 or not (-0.05 <= x[0] <= max_first) or not (
-                0.0 <= x[1] <= self.longest_arc()):
-            return None
-        return x[0], x[1]
+        return x0, x1
 
-    def _grid_guess(self, s: PhaseState, second: float, final: float) -> Tuple[float, float]:
-        """Return the best point of a coarse grid over tau1 in [0, 2 pi), tau2 in [0, pi]."""
-        best = None
-        for i in range(12):
-            t1 = TWO_PI * i / 12
-            for k in range(1, 7):
-                t2 = math.pi * k / 6
-                r = abs(self.run(s, (s.level, second), (t1, t2), final).zc)
-                if best is None or r < best[0]:
-                    best = (r, t1, t2)
-        return best[1], best[2]
+    def _settled_guess(self, s: PhaseState, second: float, final: float,
+                       target: complex = 0j) -> Optional[Tuple[float, float]]:
+        """
+        Return the plan for a drive settled before each switch (closed form), or None.
 
-    def _ideal_guess(self, s: PhaseState, second: float,
-                     final: float) -> Optional[Tuple[float, float]]:
-        """Start Newton from the ideal geometry: two circles, the shorter plan."""
-        p = s.point
-        c1, c2 = s.level, second
-        r1 = abs(p - c1)
-        r2 = abs(final - c2)
-        d = c2 - c1
-        if d == 0.0 or r1 == 0.0:
+        Then each switch moves Zc by ``-(new - old) G(|new - old|)``: with w the rotated
+        state at the first switch, ``|w + J1| = |J2|`` on the circle ``|w| = |Zc|``.
+        """
+        j1 = -(second - s.level) * self.step_gain(second - s.level)
+        j2 = -(final - second) * self.step_gain(final - second) - target
+        r0, r2 = abs(s.zc), abs(j2)
+        d = abs(j1)
+        if r0 == 0.0 or d == 0.0:
             return None
-        # Circles about (c1, 0) radius r1 and (c2, 0) radius r2.
-        x = (r1 * r1 - r2 * r2 + d * d) / (2.0 * d)
-        h2 = r1 * r1 - x * x
+        # Intersections of |w| = r0 with |w - centre| = r2, centre = -j1.
+        centre = -j1
+        x = (r0 * r0 - r2 * r2 + d * d) / (2.0 * d)
+        h2 = r0 * r0 - x * x
         if h2 < 0.0:
             return None
+        unit = centre / d
         best = None
         for sign in (1.0, -1.0):
-            q = complex(c1 + x, sign * math.sqrt(h2))
-            t1 = clockwise_angle(p, q, c1)
-            t2 = clockwise_angle(q, final, c2) if abs(q - final) > 1e-12 else 0.0
+            w = unit * complex(x, sign * math.sqrt(h2))
+            t1 = (cmath.phase(s.zc) - cmath.phase(w)) % TWO_PI
+            after = w + j1
+            t2 = ((cmath.phase(after) - cmath.phase(-j2)) % TWO_PI if abs(after) > 1e-12
+                  else 0.0)
             if t2 <= self.longest_arc() and (best is None or t1 + t2 < best[0] + best[1]):
                 best = (t1, t2)
         return best
 
-    def best_final_switch(self, s: PhaseState, final: float,
-                          accept: float = math.inf) -> Tuple[float, float]:
-        """
-        Return (time, residual magnitude) of the next good moment for the last switch.
+    def _grid_guess(self, s: PhaseState, second: float, final: float,
+                    max_first: float, target: complex = 0j) -> Tuple[float, float]:
+        """Return the best point of a coarse grid over tau1 and tau2."""
+        best = None
+        span1 = min(max_first, TWO_PI + self.settle_time(s))
+        span2 = self.longest_arc()
+        for i in range(8):
+            t1 = span1 * i / 8
+            for k in range(1, 5):
+                t2 = span2 * k / 5
+                r = abs(self.run(s, (s.level, second), (t1, t2), final).zc - target)
+                if best is None or r < best[0]:
+                    best = (r, t1, t2)
+        return best[1], best[2]
 
-        That is the first local minimum of the residual over the future no larger than
-        ``accept`` (a minimum at time 0 means now, or just passed).  While the drive
-        still ramps the residual is scanned and refined by golden section; once the
-        drive has settled the equivalent state only rotates, so the minimum is the gap
-        between two circle radii, reached after a known angle.
+    def best_final_switch(self, s: PhaseState, final: float, accept: float = math.inf,
+                          target: complex = 0j,
+                          horizon: float = math.inf) -> Tuple[float, float]:
+        """
+        Return (time, residual magnitude) of the best moment for the last switch.
+
+        The earliest local minimum of the residual that lands (no larger than
+        ``accept``; the caller's tolerance), else the smallest minimum in sight: while
+        the drive still settles the residual is sampled at :data:`_SCAN_POINTS` instants
+        and the minimum refined by golden section; once it has settled ``Zc`` only
+        rotates and a switch adds a fixed step, so the minimum is the gap between two
+        circle radii, reached after a known angle.  (A slow S-curve drive has shallow
+        early minima that do not land: taking the first one below a loose bound would
+        stop it with much of the sway left.)  No moment beyond ``horizon`` is returned:
+        an arc that would have to run longer to land switches at its horizon's best.
         """
         t_settle = self.settle_time(s)
+        if horizon < t_settle:
+            t_settle = max(horizon, 0.0)
 
         def resid(tau):
-            return abs(self.residual_after(s, tau, final))
+            return abs(self.residual_after(s, tau, final, target))
 
-        first = None
-        if t_settle > 1e-3:  # else the drive has as good as settled: rotation only
-            n = max(2, int(math.ceil(t_settle / 0.02)))
-            grid = [t_settle * k / n for k in range(n + 1)]
-            values = [resid(tau) for tau in grid]
-            first = next((k for k in range(n) if values[k] <= values[k + 1]
-                          and values[k] <= accept), None)
-        if first is None:
-            settled = self.hold(s, t_settle)
-            jump = self.switch(settled, final).zc - settled.zc
-            # The rotating zc lines up with -jump after this angle.
-            angle = (cmath.phase(settled.zc) - cmath.phase(-jump)) % TWO_PI
-            return t_settle + angle, abs(abs(settled.zc) - abs(jump))
+        settled = self.hold(s, t_settle)
+        jump = self.switch(settled, final).zc - settled.zc - target
+        # The rotating zc lines up with -jump after this angle.
+        angle = (cmath.phase(settled.zc) - cmath.phase(-jump)) % TWO_PI
+        after = (t_settle + angle, abs(abs(settled.zc) - abs(jump)))
+        if after[0] > horizon:
+            after = (t_settle, abs(settled.zc + jump))  # the horizon's own moment
+        if t_settle <= 1e-3:
+            return after
+        n = _SCAN_POINTS
+        grid = [t_settle * k / n for k in range(n + 1)]
+        values = [resid(tau) for tau in grid]
+        minima = [k for k in range(n) if values[k] <= values[k + 1]
+                  and (k == 0 or values[k] <= values[k - 1])]
+        landing = [k for k in minima if values[k] <= accept]
+        if landing:
+            first = landing[0]
+        else:
+            first = min(minima, key=lambda k: values[k]) if minima else None
+            if first is None or values[first] >= after[1]:
+                return after
         lo, hi = grid[max(first - 1, 0)], grid[first + 1]
         golden = 0.5 * (math.sqrt(5.0) - 1.0)
-        for _ in range(20):
-            m1, m2 = hi - golden * (hi - lo), lo + golden * (hi - lo)
-            if resid(m1) <= resid(m2):
-                hi = m2
+        m1, m2 = hi - golden * (hi - lo), lo + golden * (hi - lo)
+        r1, r2 = resid(m1), resid(m2)
+        for _ in range(_GOLDEN_STEPS):
+            if r1 <= r2:
+                hi, m2, r2 = m2, m1, r1
+                m1 = hi - golden * (hi - lo)
+                r1 = resid(m1)
             else:
-                lo = m1
-        best = 0.5 * (lo + hi)
-        return (0.0, values[0]) if values[0] <= resid(best) else (best, resid(best))
+                lo, m1, r1 = m1, m2, r2
+                m2 = lo + golden * (hi - lo)
+                r2 = resid(m2)
+        best, r_best = (m1, r1) if r1 <= r2 else (m2, r2)
+        return (0.0, values[0]) if first == 0 and values[0] <= r_best else (best, r_best)
