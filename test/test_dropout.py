@@ -105,10 +105,11 @@ def test_a_malformed_dropout_names_the_field(dropouts, match):
 
 # -- the law against the plant -------------------------------------------------------------
 
-def dropout_scenario(start_s=None, duration_s=0.4, **controller):
+def dropout_scenario(start_s=None, duration_s=0.4, measurement='sway_angle_rad', **controller):
     plant = {'cable_length_m': 6.0}
     if start_s is not None:
-        plant['dropouts'] = [{'start_s': start_s, 'duration_s': duration_s}]
+        plant['dropouts'] = [{'start_s': start_s, 'duration_s': duration_s,
+                              'measurement': measurement}]
     return Scenario.from_dict({
         'name': 'dropout', 'duration_s': 16.0, 'seed': 3,
         'targets': [{'time_s': 0.2, 'position_m': 9.0}], 'plant': plant,
@@ -144,6 +145,22 @@ def test_the_law_holds_the_last_angle_then_faults_and_with_auto_resume_goes_on()
     assert abs(s.trolley_position_m[-1] - 9.0) < 0.01
     # Without the dropout the same move never faults.
     assert Mode.FAULT.value not in set(run_scenario(dropout_scenario()).series.mode)
+
+
+@pytest.mark.parametrize('measurement', ['trolley_velocity_mps', 'trolley_position_m',
+                                         'cable_length_m'])
+def test_any_required_sensor_silent_beyond_the_timeout_stops_the_drive(measurement):
+    # The same as the angle: its last reading, a period before the dropout, is used for
+    # the timeout, then the drive is stopped until the sensor is back.
+    start, duration, timeout = 4.0, 0.4, 0.105
+    run = run_scenario(dropout_scenario(start, duration, measurement,
+                                        measurement_timeout_s=timeout, auto_resume=True))
+    s = run.series
+    fault = np.nonzero(s.mode == Mode.FAULT.value)[0]
+    assert s.t[fault[0]] == pytest.approx(start - PERIOD_S + 0.11, abs=1e-9)
+    assert s.t[fault[-1]] == pytest.approx(start + duration - PERIOD_S, abs=1e-9)
+    assert np.all(np.diff(fault) == 1) and np.all(s.command_mps[fault] == 0.0)
+    assert run.metrics.settled and run.metrics.position_error_m < 0.01
 
 
 def test_without_auto_resume_the_fault_holds_to_the_end():

@@ -145,64 +145,117 @@ def test_load_velocity_is_the_derivative_of_load_position():
 
 
 # -- the whole plant against an integration written here -----------------------------
-def reference_run(commands, hold_s, length0, theta0, rate0, accel, lag, hoist, gust, mass):
+def reference_run(commands, hold_s, length0, theta0, rate0, drive, hoist, gust, mass):
     """
-    Integrate THEORY's nonlinear model with ramp + lag drive, hoist and gust (solve_ivp).
+    Integrate THEORY's nonlinear model with the drive, hoist and gust (solve_ivp).
 
-    ``hoist`` = (start s, end s, rate m/s); ``gust`` = (start s, end s, force N).
-    Returns the states (x, V, theta, theta') at the end of each hold.
+    The drive's ramp generator is the input: its plan (``Drive.pieces``, one per held
+    command) gives r(t) piece by piece as polynomials; the speed loop ``T V' = r - V``
+    (``V = r`` without lag), the trolley position and the pendulum are integrated here.
+    An ideal drive's speed jump kicks theta' by ``-dV cos(theta) / L``.  ``hoist`` =
+    (start s, end s, rate m/s); ``gust`` = (start s, end s, force N).  Returns the states
+    (x, V, theta, theta') at the end of each hold.
     """
     h_start, h_end, h_rate = hoist
     g_start, g_end, force = gust
+    lag, ramp = drive.lag_s, drive.dynamics()
 
     def length_at(t):
         return length0 + h_rate * min(max(t - h_start, 0.0), h_end - h_start)
 
-    def rhs(t, y, ref0, ramp, t0, length_rate, a_dist):
+    def rhs(t, y, piece, length_rate, a_dist):
         x, v, th, om = y
-        acc = (ref0 + ramp * (t - t0) - v) / lag
-        length = length_at(t)
+        s0, r0, a0, jerk = piece
+        u = t - s0
+        r, r_rate = r0 + (a0 + 0.5 * jerk * u) * u, a0 + jerk * u
+        acc = r_rate if lag == 0.0 else (r - v) / lag
         alpha = (-acc * math.cos(th) - G * math.sin(th) - 2.0 * length_rate * om
-                 + a_dist * math.cos(th)) / length
+                 + a_dist * math.cos(th)) / length_at(t)
         return [v, acc, om, alpha]
 
     y = np.array([0.0, 0.0, theta0, rate0])
-    ref, out, t = 0.0, [], 0.0
+    ref, ref_rate, out, t = 0.0, 0.0, [], 0.0
     for c in commands:
         t_end = t + hold_s
-        t_reach = t + abs(c - ref) / accel
-        cuts = sorted({t, t_end} | {e for e in (t_reach, h_start, h_end, g_start, g_end)
+        if drive.ideal and c != y[1]:
+            y[3] -= (c - y[1]) * math.cos(y[2]) / length_at(t)
+            y[1] = c
+        plan, start = [], t
+        for tau, r0, a0, jerk in ramp.pieces(ref, ref_rate, c):
+            plan.append((start, r0, a0, jerk))
+            start += tau
+        knots = [p[0] for p in plan[1:]]
+        cuts = sorted({t, t_end} | {e for e in knots + [h_start, h_end, g_start, g_end]
                                     if t < e < t_end})
         for a, b in zip(cuts, cuts[1:]):
             mid = 0.5 * (a + b)
-            ramp = 0.0 if mid >= t_reach else math.copysign(accel, c - ref)
+            piece = [p for p in plan if p[0] <= mid][-1]
             length_rate = h_rate if h_start <= mid < h_end else 0.0
             a_dist = force / mass if g_start <= mid < g_end else 0.0
-            sol = solve_ivp(rhs, (a, b), y, method='DOP853', rtol=1e-12, atol=1e-13,
-                            args=(ref, ramp, a, length_rate, a_dist))
-            y = sol.y[:, -1]
-            ref = c if b >= t_reach else ref + ramp * (b - a)
+            y = solve_ivp(rhs, (a, b), y, method='DOP853', rtol=1e-12, atol=1e-13,
+                          args=(piece, length_rate, a_dist)).y[:, -1]
+        s0, r0, a0, jerk = piece
+        u = t_end - s0
+        ref, ref_rate = r0 + (a0 + 0.5 * jerk * u) * u, a0 + jerk * u
         out.append(y.copy())
         t = t_end
     return np.array(out)
 
 
-def test_plant_matches_an_independent_integration():
+@pytest.mark.parametrize('accel, jerk, lag', [
+    (2.0, 6.0, 0.08),            # S-curve drive with the speed loop's lag
+    (2.0, 6.0, 0.0),             # S-curve, no lag
+    (2.0, math.inf, 0.08),       # linear ramp, lag
+    (2.0, math.inf, 0.0),        # linear ramp, no lag
+    (math.inf, math.inf, 0.08),  # no ramp: the lag alone
+    (math.inf, math.inf, 0.0),   # ideal: the speed jumps
+    (math.inf, 6.0, 0.05),       # a jerk limit alone
+])
+def test_plant_matches_an_independent_integration(accel, jerk, lag):
     rng = np.random.default_rng(7)
     commands = rng.choice([-1.5, -0.4, 0.0, 0.8, 1.5], size=80)
-    hold_s = 0.1
-    accel, lag, mass = 2.0, 0.08, 800.0
+    hold_s, mass = 0.1, 800.0
+    drive = DriveModel(lag_s=lag, accel_limit_mps2=accel, jerk_limit_mps3=jerk)
     plant = GantryPlant(PlantConfig(
         cable_length_m=6.0, sway_angle_rad=0.2, sway_rate_radps=-0.1, load_mass_kg=mass,
-        drive=DriveModel(lag_s=lag, accel_limit_mps2=accel),
-        hoist=(HoistMove(start_s=1.0, to_m=4.0, speed_mps=0.8),),
+        drive=drive, hoist=(HoistMove(start_s=1.0, to_m=4.0, speed_mps=0.8),),
         gusts=(Gust(start_s=2.05, duration_s=0.5, force_n=400.0),), sensors=QUIET))
     got = np.array([[s.trolley_position_m, s.trolley_velocity_mps, s.sway_angle_rad,
                      s.sway_rate_radps]
                     for s in (plant.advance(c, hold_s) for c in commands)])
-    expected = reference_run(commands, hold_s, 6.0, 0.2, -0.1, accel, lag,
+    expected = reference_run(commands, hold_s, 6.0, 0.2, -0.1, drive,
                              hoist=(1.0, 3.5, -0.8), gust=(2.05, 2.55, 400.0), mass=mass)
-    np.testing.assert_allclose(got, expected, atol=1e-8)
+    # Measured: x and V to 1e-13 (closed forms), theta and theta' to 1e-10 (the RK4 error).
+    np.testing.assert_allclose(got, expected, atol=1e-9)
+
+
+@pytest.mark.parametrize('accel', [0.05, 3.0, 20.0])
+@pytest.mark.parametrize('lag', [0.0, 0.05, 1.0])
+@pytest.mark.parametrize('jerk', [2.0, 50.0, math.inf])
+def test_every_drive_in_range_runs_and_travels_what_it_was_told(accel, lag, jerk):
+    # Command +1 m/s from rest for t1, then 0: a symmetric ramp generator and a linear
+    # speed loop give back at the stop exactly the travel they owed at the start, so the
+    # trolley ends at rest, 1 m/s x t1 further.
+    drive = DriveModel(lag_s=lag, accel_limit_mps2=accel, jerk_limit_mps3=jerk)
+    ramp_s = 1.0 / accel + accel / jerk
+    t1 = 2.0 * ramp_s + 1.0
+    hold_s = 0.05
+    plant = GantryPlant(PlantConfig(cable_length_m=5.0, drive=drive, sensors=QUIET))
+    n_on = round(t1 / hold_s)
+    n_off = round((ramp_s + 30.0 * lag + 1.0) / hold_s)
+    v = [plant.advance(1.0 if k < n_on else 0.0, hold_s).trolley_velocity_mps
+         for k in range(n_on + n_off)]
+    s = plant.state
+    assert s.trolley_velocity_mps == pytest.approx(0.0, abs=1e-9)
+    assert s.trolley_position_m == pytest.approx(n_on * hold_s, rel=1e-9)
+    assert np.all(np.isfinite([s.sway_angle_rad, s.sway_rate_radps]))
+    # Without the lag the trolley's speed is the ramp generator's: its acceleration and
+    # jerk stay within their limits (a second difference of a piecewise quadratic is at
+    # most jerk x step^2).
+    if lag == 0.0:
+        assert np.max(np.abs(np.diff(v))) <= accel * hold_s * (1 + 1e-9)
+        if math.isfinite(jerk):
+            assert np.max(np.abs(np.diff(v, 2))) <= jerk * hold_s ** 2 * (1 + 1e-9) + 1e-12
 
 
 def test_ideal_drive_step_kicks_the_pendulum():

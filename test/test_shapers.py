@@ -30,6 +30,7 @@ from antisway_ros.core.config import ControllerConfig
 from antisway_ros.core.errors import ParameterError
 from antisway_ros.core.law import Mode
 from antisway_ros.core.plant import Measurements
+from antisway_ros.core.sample import Reading, Sample
 from antisway_ros.core.shapers import VelocityStep, ZVDShaper, ZVShaper
 import pytest
 
@@ -234,6 +235,27 @@ def test_idle_before_a_target_and_fault_without_a_usable_sample():
     shaper.set_target(12.0, 0.22)
     out = shaper.step(good, 0.22)
     assert out.mode is Mode.START and out.velocity_command_mps > 0.0
+
+
+def test_a_sample_steps_the_shaper_with_its_latest_values():
+    # Open loop: from a Sample the shaper takes the latest value of each measurement,
+    # whatever its stamp, so the move is the one the same values give as Measurements;
+    # a measurement without a reading is no usable sample yet.
+    by_sample, by_values = ZVShaper(CONFIG), ZVShaper(CONFIG)
+    waiting = by_sample.step(Sample(trolley_position_m=Reading(10.0, -0.2)), -PERIOD)
+    assert waiting.mode is Mode.IDLE
+    by_values.step(Measurements(0.0, 0.0, 10.0, math.nan), -PERIOD)
+    for shaper in (by_sample, by_values):
+        shaper.set_target(14.0, 0.0)
+    for k in range(800):
+        t = k * PERIOD
+        x = 10.0 + 0.004 * k
+        stale = t - 0.05   # readings taken a while ago
+        a = by_sample.step(Sample(Reading(0.01, stale), Reading(0.4, stale), Reading(x, stale),
+                                  Reading(L_ALIGNED, stale)), t)
+        b = by_values.step(Measurements(0.01, 0.4, x, L_ALIGNED), t)
+        assert a == b, k
+    assert a.mode is Mode.SETTLED and a.target_position_m == 14.0
 
 
 @pytest.mark.parametrize('value, match', [

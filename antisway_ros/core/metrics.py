@@ -21,13 +21,14 @@ Definitions (all from the time series; units in the names):
   (|V| <= 1 % of Vmax) and the sway amplitude stays within ``sway_tolerance_m``; NaN if
   the run never settles.
 * **start_phase_s**, **cruise_phase_s**, **braking_phase_s** — time spent in each mode.
-* **max_sway_m** — largest load displacement ``|L sin(theta)|`` from the target's arrival
-  to the end.
-* **residual_sway_m** — sway amplitude after the stop: the largest amplitude
-  ``A = sqrt((L sin theta)^2 + (L theta' / omega)^2)`` (the pendulum's energy as a load
-  displacement) once the trolley is at rest for good (command 0 and |V| <= 0.1 % of
-  Vmax to the end; a slow drive is still stopping for a while after its last command);
-  NaN if it never comes to rest.
+* **max_sway_m** — largest load displacement from below the trolley, ``|L sin(theta)|``
+  (hook + load: ``|L1 sin(theta1) + L2 sin(theta2)|``), from the target's arrival to
+  the end.
+* **residual_sway_m** — sway amplitude after the stop: the largest amplitude (see
+  :func:`sway_amplitude`; the pendulum's energy as a load displacement, or the sum of
+  the modal amplitudes of hook + load) once the trolley is at rest for good (command 0
+  and |V| <= 0.1 % of Vmax to the end; a slow drive is still stopping for a while after
+  its last command); NaN if it never comes to rest.
 * **position_error_m** — |trolley position - target| at the end of the run.
 * **switch_count** — reversals of the command sign (+v to -v or back).
 * **bound_s** — THEORY.md's time of the 3-phase motion, ``D/Vmax + 2.0215 tau0``, the
@@ -42,7 +43,8 @@ import numpy as np
 
 from .params import ParamSpec
 
-__all__ = ['RunSeries', 'Metrics', 'compute_metrics', 'sway_amplitude', 'POSITION_TOLERANCE',
+__all__ = ['RunSeries', 'Metrics', 'compute_metrics', 'sway_amplitude', 'modal_displacements',
+           'POSITION_TOLERANCE',
            'SWAY_TOLERANCE',
            'THREE_PHASE_EXTRA', 'HALF_MOVE_TRAVEL']
 
@@ -67,6 +69,10 @@ class RunSeries:
     m/s, rad, rad/s); ``command_mps`` is the command held from t[k] to t[k+1];
     ``mode`` holds the law's mode names; ``target_position_m`` is NaN before the first
     target.  The controller-state arrays (phase point, line, braking point) may be NaN.
+    A crane with hook + load has ``rigging_length_m`` L2 > 0 and ``rigging_mass_ratio``
+    m2 / m1, the rigging angle theta2 and its rate in ``rigging_angle_rad`` /
+    ``rigging_rate_radps``; the sway and cable arrays are then the cable's (theta1,
+    L1).  Without rigging L2 = 0 and the rigging arrays are NaN.
     """
 
     t: np.ndarray
@@ -85,10 +91,15 @@ class RunSeries:
     phi: np.ndarray = field(default=None)
     switch_line_phi: np.ndarray = field(default=None)
     braking_point_m: np.ndarray = field(default=None)
+    rigging_angle_rad: np.ndarray = field(default=None)
+    rigging_rate_radps: np.ndarray = field(default=None)
+    rigging_length_m: float = 0.0
+    rigging_mass_ratio: float = math.nan
 
     def __post_init__(self):
         n = len(self.t)
-        for name in ('psi', 'phi', 'switch_line_phi', 'braking_point_m'):
+        for name in ('psi', 'phi', 'switch_line_phi', 'braking_point_m', 'rigging_angle_rad',
+                     'rigging_rate_radps'):
             if getattr(self, name) is None:
                 setattr(self, name, np.full(n, np.nan))
         for name, value in self.__dict__.items():
@@ -96,14 +107,74 @@ class RunSeries:
                 raise ValueError(f'RunSeries.{name} has {len(value)} samples, t has {n}')
 
     @property
+    def has_rigging(self) -> bool:
+        """Return True for a crane with hook + load (a double pendulum)."""
+        return self.rigging_length_m > 0.0
+
+    @property
+    def load_displacement_m(self) -> np.ndarray:
+        """Horizontal load position relative to the trolley, m."""
+        d = self.cable_length_m * np.sin(self.sway_angle_rad)
+        if self.has_rigging:
+            d = d + self.rigging_length_m * np.sin(self.rigging_angle_rad)
+        return d
+
+    @property
     def load_position_m(self) -> np.ndarray:
         """Horizontal load position, m."""
-        return self.trolley_position_m + self.cable_length_m * np.sin(self.sway_angle_rad)
+        return self.trolley_position_m + self.load_displacement_m
+
+
+def modal_displacements(series: RunSeries) -> tuple:
+    """
+    Return hook + load's two modes as load displacements, m: ((D1, D1'), (D2, D2'), w).
+
+    Linearised at the present L1 (THEORY section 7): the modes' frequencies w = (w1,
+    w2), rad/s, solve ``L1 L2 w^4 - (1 + mu) g (L1 + L2) w^2 + (1 + mu) g^2 = 0``
+    (mu = m2 / m1), and with ``lam = w^2`` mode i has the shape ``theta1 : theta2 =
+    (g - lam_i L2) : lam_i L1``, which moves the load by ``g L1`` relative to the
+    trolley.  Written in those shapes, the load displacement ``L1 theta1 + L2 theta2``
+    is ``D1 + D2`` with::
+
+        D1 = (lam2 L1 theta1 - (g - lam2 L2) theta2) / (lam2 - lam1)
+        D2 = ((g - lam1 L2) theta2 - lam1 L1 theta1) / (lam2 - lam1)
+
+    and each Di swings freely at wi.  The rates Di' follow from theta1', theta2'.
+    """
+    g, l2, mu = series.g_mps2, series.rigging_length_m, series.rigging_mass_ratio
+    l1 = series.cable_length_m
+    th1, th2 = series.sway_angle_rad, series.rigging_angle_rad
+    om1, om2 = series.sway_rate_radps, series.rigging_rate_radps
+    b = (1.0 + mu) * g * (l1 + l2)
+    root = np.sqrt(b * b - 4.0 * l1 * l2 * (1.0 + mu) * g * g)
+    lam1 = 2.0 * (1.0 + mu) * g * g / (b + root)      # the smaller root, without cancellation
+    lam2 = (b + root) / (2.0 * l1 * l2)
+    gap = lam2 - lam1
+
+    def d1(a1, a2):
+        return (lam2 * l1 * a1 - (g - lam2 * l2) * a2) / gap
+
+    def d2(a1, a2):
+        return ((g - lam1 * l2) * a2 - lam1 * l1 * a1) / gap
+    return ((d1(th1, th2), d1(om1, om2)), (d2(th1, th2), d2(om1, om2)),
+            (np.sqrt(lam1), np.sqrt(lam2)))
 
 
 def sway_amplitude(series: RunSeries) -> np.ndarray:
-    """Return the sway amplitude A(t), m, as a load displacement (from the energy)."""
+    """
+    Return the sway amplitude A(t), m, as a displacement of the load from the trolley.
+
+    Load on the cable: the pendulum's exact energy expressed as the displacement of a
+    linear swing, ``sqrt(2 E) / omega``.  Hook + load: the sum of the amplitudes
+    ``sqrt(Di^2 + (Di' / wi)^2)`` of the two modes of :func:`modal_displacements`
+    (linearised).  The load's displacement is their sum, so this is an upper bound of
+    it, reached when the two swings are in phase; a free swing of either mode alone
+    reaches it every period.
+    """
     length = series.cable_length_m
+    if series.has_rigging:
+        (a, a_rate), (b, b_rate), (w1, w2) = modal_displacements(series)
+        return np.hypot(a, a_rate / w1) + np.hypot(b, b_rate / w2)
     omega = np.sqrt(series.g_mps2 / length)
     # Exact energy of the pendulum, expressed as the displacement of a linear swing.
     energy = (0.5 * (length * series.sway_rate_radps) ** 2
@@ -179,8 +250,7 @@ def compute_metrics(series: RunSeries,
         start_phase_s=_mode_time(series, 'start'),
         cruise_phase_s=_mode_time(series, 'cruise'),
         braking_phase_s=_mode_time(series, 'braking'),
-        max_sway_m=float(np.max(np.abs(series.cable_length_m[k0:]
-                                       * np.sin(series.sway_angle_rad[k0:])))),
+        max_sway_m=float(np.max(np.abs(series.load_displacement_m[k0:]))),
         residual_sway_m=residual,
         position_error_m=float(abs(x[-1] - target)),
         switch_count=switches,
@@ -191,10 +261,18 @@ def compute_metrics(series: RunSeries,
     )
 
 
-def stack(rows: Sequence[dict], g_mps2: float, v_max_mps: float) -> RunSeries:
-    """Build a RunSeries from per-sample dicts with the RunSeries array names as keys."""
+def stack(rows: Sequence[dict], g_mps2: float, v_max_mps: float, *,
+          rigging_length_m: float = 0.0, rigging_mass_ratio: float = math.nan) -> RunSeries:
+    """
+    Build a RunSeries from per-sample dicts with the RunSeries array names as keys.
+
+    The rigging arrays are optional keys (NaN when absent).
+    """
     names = ('t', 'trolley_position_m', 'trolley_velocity_mps', 'sway_angle_rad',
              'sway_rate_radps', 'cable_length_m', 'cable_rate_mps', 'command_mps', 'mode',
              'target_position_m', 'psi', 'phi', 'switch_line_phi', 'braking_point_m')
     cols = {n: np.array([r[n] for r in rows]) for n in names}
-    return RunSeries(g_mps2=g_mps2, v_max_mps=v_max_mps, **cols)
+    for name in ('rigging_angle_rad', 'rigging_rate_radps'):
+        cols[name] = np.array([r.get(name, math.nan) for r in rows], dtype=float)
+    return RunSeries(g_mps2=g_mps2, v_max_mps=v_max_mps, rigging_length_m=rigging_length_m,
+                     rigging_mass_ratio=rigging_mass_ratio, **cols)

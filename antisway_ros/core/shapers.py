@@ -26,7 +26,9 @@ interface as :class:`antisway_ros.core.law.AntiSwayController`:
   longer than the step, less sensitive to a wrong cable length.
 
 The moves are open loop: the start position and the cable length are read from the
-first usable sample after ``set_target``, and the shaper is tuned to that length for
+first usable sample after ``set_target`` (the latest reading of each in a
+:class:`~antisway_ros.core.sample.Sample`, or a
+:class:`~antisway_ros.core.plant.Measurements`), and the shaper is tuned to that length for
 the whole move (a wrong cable reading mistunes it; that is the point of the
 robustness benchmark).  A target that arrives during a move redirects the *unshaped*
 reference from where that reference has got to, and the shaper goes on filtering it
@@ -58,6 +60,7 @@ from .config import ControllerConfig
 from .errors import ParameterError
 from .law import ControlOutput, Mode
 from .plant import Measurements
+from .sample import Sample
 
 __all__ = ['ShapedMove', 'VelocityStep', 'ZVShaper', 'ZVDShaper']
 
@@ -233,8 +236,20 @@ class _OpenLoopShaper:
         self._pending = self._waiting_since = None
         self._fault = False
 
-    def step(self, measurements: Measurements, t: float) -> ControlOutput:
-        """Advance to time t (s) and return the velocity command (m/s) and mode."""
+    def step(self, measurements, t: float) -> ControlOutput:
+        """
+        Advance to time t (s) and return the velocity command (m/s) and mode.
+
+        ``measurements`` is a :class:`~antisway_ros.core.sample.Sample` (its latest
+        readings are used, whatever their age: the move is open loop) or a
+        :class:`~antisway_ros.core.plant.Measurements`.
+        """
+        if isinstance(measurements, Sample):
+            measurements = Measurements(*(math.nan if r is None else r.value
+                                          for r in (measurements.sway_angle_rad,
+                                                    measurements.trolley_velocity_mps,
+                                                    measurements.trolley_position_m,
+                                                    measurements.cable_length_m)))
         if self._t_prev is not None and t > self._t_prev:
             self._period = t - self._t_prev
         self._t_prev = t
