@@ -75,6 +75,11 @@ antisway_controller:
     # Jerk limit of the drive's ramp generator (S-curve drives; .inf = linear ramp).
     # allowed: (0, 1e+06] m/s^3
     drive_jerk_limit_mps3: .inf
+    # Identify the drive (acceleration, jerk, lag) online from commanded against
+    # measured velocity, starting from the drive_* values; false = plan with the
+    # drive_* values as they are.
+    # allowed: true or false
+    drive_identification: true
     # A measurement with no accepted reading for this long (or for 3 of its own
     # periods, if longer), beyond its latency, is a fault: the drive is stopped.
     # allowed: (0, 10] s; read-only at run time
@@ -102,6 +107,21 @@ antisway_controller:
     # Fastest plausible change of the cable length.
     # allowed: (0, 100] m/s
     max_hoist_speed_mps: 2.0
+    # Length from the hook to the centre of mass of a load rigged below it (0: the
+    # load hangs on the cable); the cable-length reading is then taken to the hook.
+    # allowed: [0, 20] m
+    rigging_length_m: 0.0
+    # Mass of the rigged load over the mass of the hook (with rigging_length_m).
+    # allowed: [0.1, 1000]
+    rigging_mass_ratio: 5.0
+    # Motion: the paper's three phases (start with stopping oscillations, motion
+    # without oscillation, braking), or the fastest rest-to-rest motion on the drive
+    # model under max_sway_m (planned per target, re-planned on drift).
+    # allowed: one of 'three_phase', 'minimum_time'
+    strategy: 'three_phase'
+    # Largest sway amplitude allowed during a minimum_time move (.inf = no limit).
+    # allowed: (0, 1000] m
+    max_sway_m: .inf
     # After a fault clears, resume the move by itself (for simulation); false = the
     # drive stays stopped until reset_fault.
     # allowed: true or false

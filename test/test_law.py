@@ -162,13 +162,15 @@ def test_reconfigure_waits_for_the_end_of_the_move():
 
 
 def test_sway_left_by_a_wrong_cable_reading_is_braked_out_at_the_target():
-    # The cable sensor reads 10 % short: the phase plane is mis-scaled and the first stop
-    # leaves several cm of sway (the dead zone would accept none of it).
+    # The cable sensor reads 10 % short: the phase plane is mis-scaled and the braking
+    # leaves several cm of sway.  The terminal regulator brings it in, and only then is
+    # the move reported settled: never settled first and corrected afterwards.
     sensors = SensorModel(cable_length_scale_error=-0.1)
     record = run(20.0, sensors=sensors, duration=40.0)
     modes = list(record.series.mode)
     first_stop = modes.index('settled')
-    assert 'braking' in modes[first_stop:]          # a settling manoeuvre followed
+    assert 'regulating' in modes[:first_stop]
+    assert set(modes[first_stop:]) == {'settled'}
     assert record.metrics.settled
     assert record.metrics.residual_sway_m < 0.02 and record.metrics.position_error_m < 0.01
 

@@ -21,7 +21,8 @@ wrong closed form cannot agree with it by construction.
 
 import math
 
-from antisway_ros.core.planner import DrivePhase
+from antisway_ros.core.drive import Drive
+from antisway_ros.core.planner import PhasePlane
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -61,8 +62,8 @@ def integrate(levels, durations, final, accel, lag, state0, settle=12.0):
 def test_start_plan_ends_at_cruise_without_sway(cable_m):
     tau0 = math.sqrt(cable_m / 9.80665)
     accel, lag = 3.0 * tau0 / 1.0, 0.05 / tau0
-    drive = DrivePhase(accel, lag)
-    rest = drive.switch(drive.state(0.0, 0.0, 0.0, 0.0, 0.0), 1.0)
+    drive = PhasePlane(Drive(accel, math.inf, lag))
+    rest = drive.switch(drive.state(0.0, 0.0, (0.0, 0.0, 0.0), 0.0), 1.0)
     plan = drive.two_switch_plan(rest, -1.0, 1.0)
     assert plan is not None
     psi, phi, _, _, u = integrate((1.0, -1.0), plan, 1.0, accel, lag, (0, 0, 0, 0, 0))
@@ -74,8 +75,8 @@ def test_start_plan_ends_at_cruise_without_sway(cable_m):
 def test_braking_plan_stops_without_sway_after_the_predicted_travel(cable_m):
     tau0 = math.sqrt(cable_m / 9.80665)
     accel, lag = 3.0 * tau0, 0.05 / tau0
-    drive = DrivePhase(accel, lag)
-    cruise = drive.state(1.0, 0.0, 1.0, 1.0, 1.0)
+    drive = PhasePlane(Drive(accel, math.inf, lag))
+    cruise = drive.state(1.0, 0.0, (1.0, 0.0, 1.0), 1.0)
     plan = drive.two_switch_plan(drive.switch(cruise, -1.0), 1.0, 0.0)
     assert plan is not None
     travel = drive.travel(cruise, (-1.0, 1.0), plan, 0.0)
@@ -86,11 +87,11 @@ def test_braking_plan_stops_without_sway_after_the_predicted_travel(cable_m):
 
 
 def test_ideal_drive_reproduces_the_closed_form_plans():
-    ideal = DrivePhase(math.inf, 0.0)
-    rest = ideal.switch(ideal.state(0.0, 0.0, 0.0, 0.0, 0.0), 1.0)
+    ideal = PhasePlane(Drive(math.inf, math.inf, 0.0))
+    rest = ideal.switch(ideal.state(0.0, 0.0, (0.0, 0.0, 0.0), 0.0), 1.0)
     assert ideal.two_switch_plan(rest, -1.0, 1.0) == pytest.approx(
         (math.acos(0.25), math.acos(0.875)))
-    cruise = ideal.state(1.0, 0.0, 1.0, 1.0, 1.0)
+    cruise = ideal.state(1.0, 0.0, (1.0, 0.0, 1.0), 1.0)
     braking = ideal.switch(cruise, -1.0)
     plan = ideal.two_switch_plan(braking, 1.0, 0.0)
     assert plan == pytest.approx((math.acos(0.875), math.acos(0.25)))
@@ -101,8 +102,8 @@ def test_ideal_drive_reproduces_the_closed_form_plans():
 def test_best_final_switch_finds_the_instant_on_the_last_arc():
     # On the ideal last arc into (0, 0) at level +1 (circle of radius 1 about (1, 0)),
     # from the point at angle 270 deg the origin is a quarter turn away.
-    ideal = DrivePhase(math.inf, 0.0)
-    s = ideal.state(1.0, -1.0, 1.0, 1.0, 1.0)
+    ideal = PhasePlane(Drive(math.inf, math.inf, 0.0))
+    s = ideal.state(1.0, -1.0, (1.0, 0.0, 1.0), 1.0)
     when, residual = ideal.best_final_switch(s, 0.0)
     assert when == pytest.approx(math.pi / 2, abs=1e-6)
     assert residual == pytest.approx(0.0, abs=1e-9)

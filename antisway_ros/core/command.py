@@ -36,6 +36,7 @@ __all__ = ['timed_set_point', 'rail_guard']
 #: Bisection steps of an S-curve drive's intermediate set-point.
 _BISECTIONS = 20
 
+
 def timed_set_point(drive: Drive, state: DriveState, old: float, new: float, fraction: float,
                     period_s: float) -> float:
     """

@@ -201,7 +201,7 @@ class DriveTracker:
         return self._segments[-1][2]
 
     def estimate(self) -> DriveEstimate:
-        """Return the committed drive estimate (the configured one until data has come in)."""
+        """Return the committed drive fit: the configured drive until data has come in."""
         d = self._drive
         return DriveEstimate(d.accel, d.jerk, d.lag, self._windows_done)
 
@@ -292,7 +292,7 @@ class DriveTracker:
 
     # -- inputs ------------------------------------------------------------------------
     def set_command(self, t: float, command: float) -> None:
-        """The law commands ``command`` (m/s) from time t (s) on."""
+        """Record that the law commands ``command`` (m/s) from time t (s) on."""
         ts, state, held = self._segments[-1]
         if command == held:
             return
@@ -315,7 +315,7 @@ class DriveTracker:
             self._segments.pop(0)
 
     def measure(self, t: float, velocity: float) -> None:
-        """A speed reading (m/s) taken at time t (s, its latency taken off)."""
+        """Take a speed reading (m/s) taken at time t (s, its latency taken off)."""
         model = self._model_state(t)[2]
         self._innovation += _INNOVATION_GAIN * (velocity - model - self._innovation)
         if self._window is not None and t >= self._window.t0:

@@ -345,7 +345,7 @@ class Estimator:
         return self._started
 
     def set_command(self, t: float, command_mps: float) -> None:
-        """The law commands ``command_mps`` from time t (s) on."""
+        """Record that the law commands ``command_mps`` from time t (s) on."""
         self.tracker.set_command(t, command_mps)
 
     def estimate(self, readings: Dict[str, GatedReading], t: float) -> Estimate:

@@ -660,7 +660,8 @@ class AntiSwayController:
                 machine.transition('latched', t, self._cruise_expected(move, est))
                 miss = move.extra.pop('start_miss', None)
                 if miss is not None:
-                    self._note(f'the start reached the cruise with {miss * move.level_mps * tau0:.3f}'
+                    left_m = miss * move.level_mps * tau0
+                    self._note(f'the start reached the cruise with {left_m:.3f}'
                                ' m of sway left: braked out at the end')
         elif mode is Mode.CRUISE:
             decision = Decision(1.0, None)

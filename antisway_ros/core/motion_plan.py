@@ -87,7 +87,8 @@ class PlanRequest:
     What a plan needs: the move, the models, the state now and the set-points until the start.
 
     ``set_points(t, drive_state)`` returns the set-point (m/s) the law sends for the
-    sample beginning at ``t`` (s) from that drive state, for ``now.t_s <= t < start_s``; ``period_s`` is the control period.
+    sample beginning at ``t`` (s) from that drive state, for ``now.t_s <= t < start_s``;
+    ``period_s`` is the control period.
     """
 
     target_m: float

@@ -72,7 +72,7 @@ class PaperRelay(ThreePhase):
 
     def decide_braking(self, move: Move, st: PhaseState, plane: PhasePlane,
                        step: float) -> Decision:
-        """The paper's dead zone: the drive is stopped once the load is nearly at rest."""
+        """Stop the drive once the load is nearly at rest: the paper's dead zone."""
         radius = max(self.config.dead_zone_sway_m / (move.level_mps * plane.tau0_s),
                      1.5 * step)
         if st.level != 0.0 and abs(st.point) <= radius:

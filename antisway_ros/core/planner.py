@@ -121,7 +121,6 @@ class PhasePlane:
         self.sway_scale = sway_scale
         self._step_gain = {}
 
-
     # -- exact propagation -------------------------------------------------------------
     def state(self, psi: float, phi: float, drive: DriveState, level: float) -> PhaseState:
         """Build the equivalent state from a phase point and the drive's state."""

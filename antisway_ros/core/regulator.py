@@ -38,7 +38,6 @@ the drive's acceleration and jerk limits can follow at the pendulum's frequency,
 drive's own limits do not turn the loop into a relay.  Units: m, s.
 """
 
-import math
 from typing import Dict, Tuple
 
 import numpy as np
