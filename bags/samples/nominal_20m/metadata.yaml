@@ -5,15 +5,15 @@ rosbag2_bagfile_information:
     antisway_ros.namespace: /
     antisway_ros.scenario: nominal_20m
   duration:
-    nanoseconds: 24580000000
+    nanoseconds: 25110000000
   files:
   - duration:
-      nanoseconds: 24580000000
-    message_count: 17489
+      nanoseconds: 25110000000
+    message_count: 17867
     path: nominal_20m.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 17489
+  message_count: 17867
   relative_file_paths:
   - nominal_20m.mcap
   ros_distro: rosbags
@@ -21,7 +21,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 2459
+  - message_count: 2512
     topic_metadata:
       name: /gantry/sway_angle
       offered_qos_profiles:
@@ -44,7 +44,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2459
+  - message_count: 2512
     topic_metadata:
       name: /gantry/trolley_velocity
       offered_qos_profiles:
@@ -67,7 +67,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2459
+  - message_count: 2512
     topic_metadata:
       name: /gantry/trolley_position
       offered_qos_profiles:
@@ -90,7 +90,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2459
+  - message_count: 2512
     topic_metadata:
       name: /gantry/cable_length
       offered_qos_profiles:
@@ -113,7 +113,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2459
+  - message_count: 2512
     topic_metadata:
       name: /gantry/velocity_command
       offered_qos_profiles:
@@ -159,7 +159,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2459
+  - message_count: 2512
     topic_metadata:
       name: /antisway/state
       offered_qos_profiles:
@@ -205,7 +205,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 24
+  - message_count: 25
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:
@@ -228,7 +228,7 @@ rosbag2_bagfile_information:
       type: diagnostic_msgs/msg/DiagnosticArray
       type_description_hash: 
         RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-  - message_count: 2459
+  - message_count: 2512
     topic_metadata:
       name: /gantry/true_state
       offered_qos_profiles:
@@ -251,7 +251,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 246
+  - message_count: 252
     topic_metadata:
       name: /gantry/markers
       offered_qos_profiles:
