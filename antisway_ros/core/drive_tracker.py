@@ -173,9 +173,11 @@ class DriveTracker:
         self._configured = model
         self._identify = identify
         self._prior = _params(model)
-        # A data sheet may be off by a factor of two either way; a lag or a rounding by
-        # a few tenths of a second.
-        spread = np.array([max(self._prior[0], 0.1), 0.3, 0.3])
+        # A data sheet may be off by a factor of two either way, a lag by a few tenths of
+        # a second; an S-curve left off it rounds by up to a/j = 1.5 s (3 m/s^2 at a
+        # jerk of 2 m/s^3): a tighter prior on the rounding makes the fit take a slow
+        # S-curve for a lower acceleration limit, which a reversal then exposes.
+        spread = np.array([max(self._prior[0], 0.1), 0.3, 1.0])
         self._prior_cov = np.diag(spread ** 2)
         self._scale = spread
         self._p = self._prior.copy()

@@ -397,15 +397,17 @@ class AntiSwayController:
             self._drive_committed = True
             self._note('planning with the identified drive: ' + str(
                 self._estimator.tracker.estimate()))
-            move = self._move
-            if (move is not None and not move.extra.get('planned') and not move.stop_only
-                    and mode in (Mode.START, Mode.CRUISE) and self._estimator.tracker.confident
-                    and self._plans_move(est)):
-                # The drive turned out too slow for the three phases: they carry on until
-                # their command holds, and a planned motion takes over from there.
-                move.extra['planned'] = move.extra['fallback'] = True
-                self._note('the identified drive is too slow for the three phases: '
-                           'a minimum-time plan takes over')
+        # Checked every step, not only when a commit happens: the identification may
+        # become confident after its last commit.
+        move = self._move
+        if (move is not None and not move.extra.get('planned') and not move.stop_only
+                and mode in (Mode.START, Mode.CRUISE) and self._estimator.tracker.confident
+                and self._plans_move(est)):
+            # The drive turned out too slow for the three phases: they carry on until
+            # their command holds, and a planned motion takes over from there.
+            move.extra['planned'] = move.extra['fallback'] = True
+            self._note('the identified drive is too slow for the three phases: '
+                       'a minimum-time plan takes over')
 
     def _output(self, out: ControlOutput, t: float,
                 est: Optional[Estimate] = None) -> ControlOutput:
@@ -760,6 +762,9 @@ class AntiSwayController:
         expected = 12.0 * tau0 + abs(est.position_m - move.target_m) / max(limit, 1e-3)
         self._machine.transition(event, t, expected)
         self._in_zone_since = None
+        # A new take-over measures its divergence guard from its own start.
+        move.extra.pop('regulator_since_s', None)
+        move.extra.pop('regulator_peak_m', None)
 
     def _regulator_limit(self, est: Estimate) -> float:
         d = est.drive_estimate
@@ -792,10 +797,17 @@ class AntiSwayController:
             return ControlOutput(0.0, Mode.REGULATING, target_position_m=move.target_m,
                                  velocity_level_mps=move.level_mps)
         self._in_zone_since = None
-        peak = move.extra.setdefault('regulator_peak_m', max(est.sway_amplitude_m, 0.05))
-        if est.sway_amplitude_m > 3.0 * peak:
-            # The loop is pumping the load up (a drive far from its model): stopping the
-            # drive is safer than going on.
+        # Divergence guard.  The regulator's own swings move the relative phase point by
+        # up to its speed limit / omega (a speed change of u swings the load by u / omega),
+        # so only an amplitude well beyond that, a period after the take-over, is the loop
+        # pumping the load up (a drive far from its model): stopping the drive is then
+        # safer than going on.
+        since = move.extra.setdefault('regulator_since_s', t)
+        own_swing = self._regulator_limit(est) / est.omega_radps
+        peak = move.extra.setdefault('regulator_peak_m',
+                                     max(est.sway_amplitude_m, own_swing, 0.05))
+        if (est.sway_amplitude_m > 3.0 * peak
+                and t - since >= 2.0 * math.pi / est.omega_radps):
             return self._latch_fault(
                 f'terminal regulator diverging: sway amplitude {est.sway_amplitude_m:.2f} m '
                 f'against {peak:.2f} m when it took over; drive stopped', t)

@@ -151,6 +151,13 @@ class TerminalRegulator:
         state (angles rad, rates rad/s).
         """
         k = regulator_gains(model, lag_s)
+        # A position error the limit cannot take in one swing is cut to what uses half
+        # the limit: the sway terms keep the other half, so a load far from the target
+        # is still damped while the trolley creeps toward it (a saturated sum would
+        # hold one speed and leave the sway alone).
+        if k[0] != 0.0:
+            reach = 0.5 * limit_mps / abs(float(k[0]))
+            error_m = min(max(error_m, -reach), reach)
         state = np.concatenate([[error_m, velocity_mps], np.asarray(pendulum_state)])
         mu = -float(k @ state)
         return min(max(mu, -limit_mps), limit_mps)
