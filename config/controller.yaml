@@ -88,6 +88,11 @@ antisway_controller:
     # sensor stamps its readings).
     # allowed: [0, 1] s
     angle_latency_s: 0.0
+    # Identify an angle latency beyond angle_latency_s from the first start from
+    # rest (the measured angle against the pendulum's known answer to the trolley's
+    # motion); false = trust angle_latency_s.
+    # allowed: true or false
+    angle_latency_identification: true
     # Latency of the trolley-velocity readings.
     # allowed: [0, 1] s
     velocity_latency_s: 0.0

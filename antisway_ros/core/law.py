@@ -51,6 +51,7 @@ from .config import ControllerConfig
 from .drive import Drive, DriveModel
 from .errors import ParameterError
 from .estimator import Estimate, Estimator
+from .latency_tracker import LatencyTracker
 from .modes import (ControlOutput, ERROR, Health, Mode, ModeMachine, OK, STATE_FIELDS,
                     WARN)
 from .motion_plan import CraneState, MotionPlan, Planner, PlanRequest
@@ -59,7 +60,7 @@ from .plant import Measurements
 from .regulator import TerminalRegulator
 from .sample import REQUIRED_MEASUREMENTS, Sample
 from .sample_gate import gate_settings, SampleGate
-from .three_phase import Decision, Move, ThreePhase
+from .three_phase import Decision, HOIST_DEADBAND_MPS, Move, ThreePhase
 
 __all__ = ['Mode', 'ControlOutput', 'STATE_FIELDS', 'AntiSwayController', 'Measurements',
            'Health', 'OK', 'WARN', 'ERROR']
@@ -70,6 +71,8 @@ CORRECTING_MOVE_UNITS = 0.5
 #: Planned correcting moves after a planned move on an S-curve drive, before the
 #: regulator takes what is left.
 MAX_PLANNED_CORRECTIONS = 2
+#: An identified extra angle latency below this, s, is taken as none (the fit's noise).
+LATENCY_MIN_S = 0.01
 #: Time, s, the load must stay inside the dead zone before the regulator lets go.
 SETTLE_HOLD_S = 0.3
 #: The drive counts as at rest below this fraction of the velocity level.
@@ -166,7 +169,10 @@ class AntiSwayController:
         old = self._config
         self._config = config
         self._next_config = None
-        self._gate.reconfigure(*gate_settings(config))
+        if (old.angle_latency_s, old.angle_latency_identification) != (
+                config.angle_latency_s, config.angle_latency_identification):
+            self._latency = LatencyTracker(config.g_mps2)
+        self._gate.reconfigure(*self._gate_settings())
         self._strategy = self._make_strategy(config)
         self._regulator = TerminalRegulator(config.g_mps2, config.v_max_mps)
         self._estimator.observer.g = config.g_mps2
@@ -177,6 +183,41 @@ class AntiSwayController:
                 != (config.rigging_length_m, config.rigging_mass_ratio)):
             # A new data sheet: identification starts again from it.
             self._estimator = self._make_estimator(config)
+
+    def _gate_settings(self):
+        """Return the gate's settings: the configuration's, the identified latency added."""
+        limits, latencies, timeout = gate_settings(self._config)
+        for name in ('sway_angle_rad', 'sway_rate_radps'):
+            latencies[name] = latencies.get(name, 0.0) + self._latency.extra_s
+        return limits, latencies, timeout
+
+    @property
+    def identified_angle_latency_s(self) -> float:
+        """Return the angle latency identified beyond ``angle_latency_s``, s (0: none)."""
+        return self._latency.extra_s
+
+    def _track_latency(self, readings, est: Estimate, t: float) -> None:
+        """Feed the latency identification; apply its result once it is there."""
+        lt = self._latency
+        if lt.done:
+            return
+        angle, speed = readings['sway_angle_rad'], readings['trolley_velocity_mps']
+        if angle.new:
+            lt.angle(angle.measured_s, angle.value)
+        if speed.new:
+            lt.velocity(speed.measured_s, speed.value)
+        if abs(est.cable_rate_mps) > HOIST_DEADBAND_MPS:
+            lt.cancel()  # the answer is computed for a steady cable
+            return
+        extra = lt.update(t)
+        if extra is None:
+            return
+        if extra < LATENCY_MIN_S:
+            lt.extra_s = 0.0  # within the fit's noise: the configuration stands
+            return
+        self._gate.reconfigure(*self._gate_settings())
+        self._note(f'angle readings {extra * 1000:.0f} ms later than configured '
+                   f'(angle_latency_s {self._config.angle_latency_s:g} s): compensated')
 
     @staticmethod
     def _make_strategy(config: ControllerConfig) -> ThreePhase:
@@ -192,7 +233,8 @@ class AntiSwayController:
     def reset(self) -> None:
         """Forget all state: no target, no fault, estimation restarted, identification too."""
         cfg = self._config
-        self._gate = SampleGate(*gate_settings(cfg))
+        self._latency = LatencyTracker(cfg.g_mps2)
+        self._gate = SampleGate(*self._gate_settings())
         self._estimator = self._make_estimator(cfg)
         self._strategy = self._make_strategy(cfg)
         self._regulator = TerminalRegulator(cfg.g_mps2, cfg.v_max_mps)
@@ -214,6 +256,7 @@ class AntiSwayController:
         self._notes: List[str] = []
         self._rail_stops = 0
         self._last_output = ControlOutput(0.0, Mode.IDLE)
+        self._stop_after_restart = False
         self._planner.cancel()
         self._motion: Optional[MotionPlan] = None
         self._plan_held = math.nan    # set-point a hand-over request assumes, m/s
@@ -378,6 +421,7 @@ class AntiSwayController:
         self._planning_in_step_s = 0.0
         self._commit_drive()
         est = self._estimate = self._estimator.estimate(gate.readings, t)
+        self._track_latency(gate.readings, est, t)
         mode_before = self._machine.mode
         out = self._decide(est, t)
         self._phase_began = self._machine.mode is not mode_before
@@ -442,6 +486,11 @@ class AntiSwayController:
         target = self._pending_target
         if target is None and move is not None and not move.stop_only:
             target = move.target_m
+        # A load that was moving is first brought to rest where it is (the regulator on
+        # the new estimate), then the target is moved to anew: the plan made before the
+        # restart is on another time base, and going on with it overshot the target.
+        self._stop_after_restart = self._machine.mode in (
+            Mode.START, Mode.CRUISE, Mode.BRAKING, Mode.PLANNED, Mode.REGULATING)
         self._move = None
         self._pending_target = target
         if self._machine.mode not in (Mode.IDLE, Mode.FAULT):
@@ -451,6 +500,12 @@ class AntiSwayController:
 
     # -- decisions ---------------------------------------------------------------------
     def _decide(self, est: Estimate, t: float) -> ControlOutput:
+        if self._stop_after_restart:
+            self._stop_after_restart = False
+            tau0 = math.sqrt(est.pendulum_length_m / self._config.g_mps2)
+            self._move = Move(est.position_m, 1.0, self._config.v_max_mps, started_s=t,
+                              budget_s=12.0 * tau0, stop_only=True)
+            self._enter_regulator(t, est, 'regulate')
         self._take_pending_target(est, t)
         move = self._move
         mode = self._machine.mode
@@ -856,7 +911,7 @@ class AntiSwayController:
             return
         move = self._move
         mode = self._machine.mode
-        if move is None or mode in (Mode.SETTLED, Mode.REGULATING):
+        if move is None or (mode in (Mode.SETTLED, Mode.REGULATING) and not move.stop_only):
             self._pending_target = None
             self._move = None
             self._start_move(target, est, t)
@@ -900,6 +955,13 @@ class AntiSwayController:
         self._move = Move(target, direction, level, started_s=t, budget_s=budget,
                           corrections=corrections)
         self._move.extra['planned'] = planned or self._plans_move(est)
+        if (cfg.angle_latency_identification and cfg.drive_compensation
+                and not est.pendulum.rigged and abs(est.velocity_mps) < 0.01 * cfg.v_max_mps
+                and est.sway_amplitude_m < max(2.0 * cfg.dead_zone_sway_m,
+                                               0.002 * est.pendulum_length_m)):
+            # A start from rest (within the angle sensor's noise on a long cable): the
+            # angle's answer to it tells the sensor's latency.
+            self._latency.begin(t, est.velocity_mps, est.pendulum_length_m)
         self._planner.cancel()
         self._motion = None
         self._level = 0.0 if self._machine.mode is not Mode.REGULATING else self._level
