@@ -30,6 +30,12 @@ Durability
   leaves an MCAP file without index, footer and ``metadata.yaml``; it holds every
   message written before the last ``flush()``, and ``repair_bag`` turns it into a
   complete bag.  Nothing is promised after a power loss (no fsync).
+* A write that fails (a full disk, a file size limit, an I/O error) ends the bag at
+  once: the MCAP file is cut back to the end of the last chunk handed to the operating
+  system (the last ``flush()``, or one before it when even the file's end record does
+  not fit), given an end record, and ``metadata.yaml`` is written for what it holds;
+  ``failure`` says what happened and what was kept, and BagError is raised with that
+  text.  The bag stays readable as it is; the messages after that chunk are lost.
 
 Compression
 -----------
@@ -41,11 +47,12 @@ the MCAP file); ``ros2 bag``, Foxglove and ``read_bag`` read such a bag as it is
 No ROS import: this module runs without a ROS installation.
 """
 
-from dataclasses import replace
+import contextlib
+from dataclasses import dataclass, replace
 from pathlib import Path
 import struct
 import sys
-from typing import Iterator, Mapping, Optional, Union
+from typing import Dict, Iterator, Mapping, Optional, Union
 
 from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Message, Schema
@@ -76,6 +83,12 @@ TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 COMPRESSIONS = ('none', 'zstd')
 #: RMW_DURATION_INFINITE: what Jazzy records for unset deadline, lifespan and lease.
 _INFINITE = QosTime(sec=9223372036, nsec=854775807)
+#: What ends an MCAP file whose summary cannot be written: a data-end record, a footer
+#: pointing to no summary, the closing magic (50 bytes, less than any chunk).  Readers
+#: then scan the chunks (rosbags, the mcap package and ``ros2 bag`` do).
+_MCAP_MAGIC = b'\x89MCAP0\r\n'
+_BARE_END = (b'\x0f' + (4).to_bytes(8, 'little') + bytes(4)
+             + b'\x02' + (20).to_bytes(8, 'little') + bytes(20) + _MCAP_MAGIC)
 
 
 def rosbag_qos(spec: QosSpec) -> Qos:
@@ -101,12 +114,24 @@ def qos_spec(qos: Qos) -> QosSpec:
                    depth=qos.depth)
 
 
+@dataclass(frozen=True)
+class _Durable:
+    """A point up to which the MCAP file is with the operating system: a chunk's end."""
+
+    offset: int                 # file size, bytes
+    counts: Dict[int, int]      # messages per connection id in the file
+    first_ns: int               # smallest and largest log time in the file, ns
+    last_ns: int
+    messages: int
+
+
 class BagWriter:
     """
     A new rosbag2 (MCAP) bag: ``add_topic`` once per topic, then ``write`` raw CDR.
 
     The bag is created by the constructor and never overwrites anything: an existing
-    path raises BagError.  Use it as a context manager or call ``close()``.
+    path raises BagError.  Use it as a context manager or call ``close()``.  A write
+    that fails closes the bag with what was on disk (see the module notes).
 
     Parameters
     ----------
@@ -141,6 +166,14 @@ class BagWriter:
             raise BagError(f'{self.path}: cannot create the bag ({err})') from None
         self._closed = False
         self.message_count = 0
+        #: Why the bag was closed early and what it kept (None: it was not).
+        self.failure: Optional[str] = None
+        self._durable = []
+        try:
+            self._writer.storage.bio.flush()
+        except OSError as err:
+            self._fail(err)
+        self._mark_durable()
 
     def add_topic(self, name: str, msgtype: str, qos: QosSpec):
         """
@@ -160,8 +193,23 @@ class BagWriter:
             raise BagError(f'{self.path}: topic {name}: {err}') from None
 
     def write(self, topic, data: bytes, log_time_ns: int) -> None:
-        """Append one CDR-serialised message received at ``log_time_ns`` (ns)."""
-        self._writer.write(topic, log_time_ns, data)
+        """
+        Append one CDR-serialised message received at ``log_time_ns`` (ns).
+
+        Raises BagError when the bag is closed, or the write failed (the bag is then
+        closed with what was on disk, see ``failure``).
+        """
+        self._check_open()
+        storage = self._writer.storage
+        chunks = len(storage.chunks)
+        try:
+            self._writer.write(topic, log_time_ns, data)
+            if len(storage.chunks) != chunks:
+                # rosbags closed a full chunk: hand it over, so a failure keeps it.
+                storage.bio.flush()
+                self._mark_durable(self.message_count + 1)
+        except OSError as err:
+            self._fail(err)
         self.message_count += 1
 
     def flush(self) -> None:
@@ -176,16 +224,75 @@ class BagWriter:
         # rosbags keeps the current chunk in memory until it reaches 1 MiB; closing it
         # early is the only way to get those messages into the file before close().
         storage = self._writer.storage
-        if storage.chunk.bio.tell():
-            storage.close_chunk()
-        storage.bio.flush()
+        try:
+            if storage.chunk.bio.tell():
+                storage.close_chunk()
+            storage.bio.flush()
+        except OSError as err:
+            self._fail(err)
+        self._mark_durable()
 
     def close(self) -> None:
-        """Write index, footer and metadata.yaml; later calls do nothing."""
+        """
+        Write index, footer and metadata.yaml; later calls do nothing.
+
+        Raises BagError when that fails (the bag is then closed with what was on disk).
+        """
         if self._closed:
             return
+        try:
+            self._writer.close()
+        except OSError as err:
+            self._fail(err)
         self._closed = True
-        self._writer.close()
+
+    def _mark_durable(self, messages: Optional[int] = None) -> None:
+        writer = self._writer
+        point = _Durable(offset=writer.storage.bio.tell(), counts=dict(writer.counts),
+                         first_ns=writer.min_timestamp, last_ns=writer.max_timestamp,
+                         messages=self.message_count if messages is None else messages)
+        # Two are enough: the end record fits where the chunk before the last one ended.
+        self._durable = self._durable[-1:] + [point]
+
+    def _fail(self, err: OSError) -> None:
+        self._closed = True
+        reason = err.strerror or str(err)
+        kept = self._salvage()
+        self.failure = f'{self.path}: write failed ({reason}): recording stopped; {kept}'
+        raise BagError(self.failure) from None
+
+    def _salvage(self) -> str:
+        """End the bag at the last durable point; return what it kept, in words."""
+        writer, storage = self._writer, self._writer.storage
+        if storage is None:
+            # rosbags ended the MCAP file; writing metadata.yaml failed.
+            return ('the MCAP file is complete but metadata.yaml could not be written '
+                    '(antisway_ros.bag.repair_bag rebuilds the bag elsewhere)')
+        with contextlib.suppress(OSError):
+            storage.bio.close()
+        for point in reversed(self._durable):
+            try:
+                with open(storage.path, 'r+b') as stream:
+                    stream.truncate(point.offset)
+                    stream.seek(point.offset)
+                    stream.write(_BARE_END)
+            except OSError:
+                continue
+            break
+        else:
+            return f'{storage.path} could not be ended: repair_bag recovers what it holds'
+        writer.counts = {cid: point.counts.get(cid, 0) for cid in writer.counts}
+        writer.min_timestamp, writer.max_timestamp = point.first_ns, point.last_ns
+        # The MCAP file is ended above; rosbags only has to write metadata.yaml.
+        storage.close = lambda version, metadata: None
+        try:
+            writer.close()
+        except OSError as err:
+            return (f'{storage.path} holds {point.messages} messages but metadata.yaml '
+                    f'could not be written ({err.strerror or err}): repair_bag rebuilds it')
+        lost = self.message_count - point.messages
+        return (f'the bag keeps the {point.messages} messages on disk before the failure '
+                f'({lost} after them lost) and is readable as it is')
 
     @property
     def closed(self) -> bool:

@@ -26,6 +26,11 @@ at the scenario's duration.  The summary uses :func:`antisway_ros.core.metrics.
 compute_metrics` on the kept series.  Unless ``--no-record`` is given the recorder node
 writes every topic into a bag under ``--output-dir`` (``bags/``), stamped with sim
 time; the summary ends with the bag's path and the ``analyze`` command for it.
+
+Ctrl-C and SIGTERM end the run between two executor turns: the gantry stops, the
+recorder takes in what is on its way and closes the bag, and ``demo`` exits with
+128 + the signal number, saying where the bag is.  More signals while it winds down
+change nothing.
 """
 
 import argparse
@@ -34,9 +39,10 @@ import importlib.util
 import json
 import math
 from pathlib import Path
+import signal
 import sys
 import time
-from typing import List, Optional
+from typing import Callable, List, Optional
 
 import numpy as np
 import rclpy
@@ -57,7 +63,8 @@ from ..nodes.controller import ControllerNode
 from ..nodes.ros_common import qos_profile
 from ..nodes.sim_gantry import SimGantryNode
 
-__all__ = ['RunObserver', 'InProcessRun', 'run_in_process', 'default_scenario_path', 'main']
+__all__ = ['RunObserver', 'InProcessRun', 'RunInterrupted', 'run_in_process',
+           'default_scenario_path', 'main']
 
 SCENARIO_NAME = 'nominal_20m.yaml'
 #: Lockstep timeout, s of wall time: in one process the controller always answers, so
@@ -223,6 +230,15 @@ class InProcessRun:
     bag_path: Optional[Path] = None
 
 
+class RunInterrupted(Exception):
+    """A run ended early on request; its bag (if recorded) is closed."""
+
+    def __init__(self, bag_path: Optional[Path], samples: int):
+        super().__init__(f'run interrupted after {samples} samples')
+        self.bag_path = bag_path
+        self.samples = samples
+
+
 def recorder_available() -> bool:
     """Return True if the recorder node module is installed."""
     return importlib.util.find_spec('antisway_ros.nodes.recorder') is not None
@@ -243,7 +259,8 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
                    bag_name: str = '', compression: str = 'none',
                    marker_every: Optional[int] = None,
                    lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S,
-                   wall_limit_s: Optional[float] = None) -> InProcessRun:
+                   wall_limit_s: Optional[float] = None,
+                   stop_requested: Callable[[], bool] = lambda: False) -> InProcessRun:
     """
     Run a scenario with the controller and sim_gantry nodes in one executor.
 
@@ -257,7 +274,9 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
     the recorder takes in everything still on its way, so the bag holds the samples of
     the returned series (in a full-duration run possibly one more).  ``marker_every``
     overrides the gantry's marker rate.  ``wall_limit_s`` is a safety net for tests:
-    TimeoutError if the run takes longer in wall time.
+    TimeoutError if the run takes longer in wall time.  ``stop_requested()`` is asked
+    between executor turns: once it is True the run winds down as at its end (the bag
+    closed) and RunInterrupted is raised.
     """
     scenario = Scenario.load(str(scenario_path))
     period = 1.0 / scenario.plant.sensors.rate_hz
@@ -266,6 +285,7 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
     sim_time = Parameter('use_sim_time', value=True)
     deadline = math.inf if wall_limit_s is None else time.monotonic() + wall_limit_s
     nodes = []
+    interrupted = False
     try:
         controller = ControllerNode(context=context, parameter_overrides=[sim_time] + [
             Parameter(k, value=v) for k, v in scenario.controller.as_dict().items()])
@@ -288,6 +308,8 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
         # A target due at t = 0 must be in before the first sample is stepped.
         first = observer.targets_by_sample[-1][1] if observer.targets_by_sample else None
         while first is not None and controller.target_position_m != first:
+            if stop_requested():
+                raise RunInterrupted(recorder.bag_path if recorder else None, 0)
             if time.monotonic() > deadline:
                 raise TimeoutError('the controller did not take the first target')
             executor.spin_once(timeout_sec=0.1)
@@ -307,6 +329,9 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
             done = observer.samples_done
             if done >= samples:
                 break
+            if stop_requested():
+                interrupted = True
+                break
             if until_settled and done and not observer.targets_pending:
                 if settled_at is None and observer.mode_at(done - 1) == Mode.SETTLED.value:
                     settled_at = done
@@ -323,12 +348,16 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
         if recorder is not None:
             _drain(executor, [recorder])
         done = observer.samples_done if until_settled else min(observer.samples_done, samples)
-        series = observer.series(done, scenario.plant.g_mps2, scenario.controller.v_max_mps)
         bag_path = recorder.bag_path if recorder is not None else None
+        if not interrupted:
+            series = observer.series(done, scenario.plant.g_mps2,
+                                     scenario.controller.v_max_mps)
     finally:
         executor.shutdown()
         for node in reversed(nodes):
             node.destroy_node()
+    if interrupted:
+        raise RunInterrupted(bag_path, done)
     metrics = compute_metrics(series, scenario.position_tolerance_m, scenario.sway_tolerance_m)
     return InProcessRun(scenario, series, metrics, settled_at is not None, bag_path)
 
@@ -433,22 +462,35 @@ def main(args=None) -> int:
                         'settled')
     options, ros_args = parser.parse_known_args(sys.argv[1:] if args is None else args)
     scenario_path = options.scenario or default_scenario_path()
+    # A stop signal is only noted, and the run loop winds down at its next turn: raised
+    # as an exception it could land inside a bag write or the bag's closing.
+    signals: List[int] = []
+    previous = {signum: signal.signal(signum, lambda signum, _: signals.append(signum))
+                for signum in (signal.SIGINT, signal.SIGTERM)}
     context = Context()
-    rclpy.init(args=['demo'] + ros_args, context=context)
     try:
+        rclpy.init(args=['demo'] + ros_args, context=context)
         run = run_in_process(scenario_path, context=context, until_settled=not options.full,
                              hold_s=options.hold, record=options.record,
                              output_dir=options.output_dir, bag_name=options.bag_name,
                              compression=options.compression,
-                             marker_every=options.marker_every)
+                             marker_every=options.marker_every,
+                             stop_requested=lambda: bool(signals))
     except AntiswayError as err:
         print(f'error: {err}', file=sys.stderr)
         return 2
+    except RunInterrupted as stopped:
+        name = signal.Signals(signals[0]).name
+        where = f'; bag {stopped.bag_path} closed' if stopped.bag_path else ''
+        print(f'interrupted by {name} after {stopped.samples} samples{where}', file=sys.stderr)
+        return 128 + signals[0]
     except (KeyboardInterrupt, ExternalShutdownException):
         print('interrupted', file=sys.stderr)
         return 130
     finally:
         context.try_shutdown()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     if options.json:
         print(json.dumps(json_report(run, scenario_path), indent=2))
         if run.bag_path is not None:

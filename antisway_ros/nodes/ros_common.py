@@ -195,6 +195,10 @@ def wants_help(args: Sequence[str]) -> bool:
     return '-h' in args or '--help' in args
 
 
+def _stop_requested(signum, frame) -> None:
+    """Python's part of a stop signal once rclpy's handler has taken it: nothing."""
+
+
 def run_node(make_node: Callable[[], Node], usage: str,
              args: Optional[Sequence[str]] = None, *,
              until: Optional[Callable[[Node], Future]] = None) -> int:
@@ -204,7 +208,8 @@ def run_node(make_node: Callable[[], Node], usage: str,
     ``args`` is a full command line like ``sys.argv`` (the default), program name
     first.  ``-h``/``--help`` prints ``usage`` and returns 0 without starting ROS.  Invalid
     parameters are reported on stderr in one line (status EXIT_CONFIG_ERROR); Ctrl-C
-    and SIGTERM end with status 0 and no traceback.  ``until(node)`` may return a future
+    and SIGTERM end with status 0 and no traceback, also when more of them come during
+    the clean-up.  ``until(node)`` may return a future
     whose completion also ends the run (the replay ends with its bag).
     """
     argv = list(sys.argv if args is None else args)
@@ -225,8 +230,12 @@ def run_node(make_node: Callable[[], Node], usage: str,
             executor = SingleThreadedExecutor()
             executor.add_node(node)
         finally:
-            for signum, handler in previous.items():
-                signal.signal(signum, handler)
+            # rclpy's handlers shut the context down, so the executor stops between
+            # callbacks, and then call the Python handler they found: one that does
+            # nothing, so no KeyboardInterrupt lands inside a callback or the clean-up
+            # (a bag half written or half closed) however often the signal comes.
+            for signum in previous:
+                signal.signal(signum, _stop_requested)
             install_signal_handlers(SignalHandlerOptions.ALL)
         if not stop_signals:
             if until is None:
