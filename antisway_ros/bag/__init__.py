@@ -22,10 +22,9 @@ commands a controller sent back during a replay.
 """
 
 from .reader import BagTopic, read_bag, RecordedBag, resolve_topic, run_series, RUN_TOPICS
-from .reader import sample_sets, SampleSet
 from .replay_offline import compare_commands, replay_offline, REPLAY_TOPICS, ReplayReport
 from .writer import BagWriter, repair_bag, rosbag_qos
 
 __all__ = ['BagTopic', 'BagWriter', 'RecordedBag', 'ReplayReport', 'REPLAY_TOPICS',
-           'RUN_TOPICS', 'SampleSet', 'compare_commands', 'read_bag', 'repair_bag',
-           'replay_offline', 'resolve_topic', 'rosbag_qos', 'run_series', 'sample_sets']
+           'RUN_TOPICS', 'compare_commands', 'read_bag', 'repair_bag', 'replay_offline',
+           'resolve_topic', 'rosbag_qos', 'run_series']

@@ -24,30 +24,22 @@ No ROS import: messages come back as rosbags message objects (``msg.data``,
 
 from dataclasses import dataclass
 from pathlib import Path
-import statistics
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
-import numpy as np
 from rosbags.highlevel import AnyReader
 import yaml
 
 from ..core.errors import BagError
-from ..core.law import STATE_FIELDS
 from ..core.metrics import RunSeries
 from ..core.model import G_STANDARD
-from ..interfaces import CONTROLLER_MODE, CONTROLLER_STATE, MEASUREMENT_TOPICS
-from ..interfaces import RECORDED_TOPICS, TARGET_POSITION, TopicSpec, TRUE_STATE
-from ..interfaces import VELOCITY_COMMAND
+from ..decisions import Decisions, run_series_from
+from ..interfaces import CONTROLLER_STATE, RECORDED_TOPICS, TopicSpec, TRUE_STATE
 
-__all__ = ['BagTopic', 'RecordedBag', 'SampleSet', 'NAMESPACE_KEY', 'RUN_TOPICS', 'read_bag',
-           'resolve_topic', 'run_series', 'sample_sets']
+__all__ = ['BagTopic', 'RecordedBag', 'NAMESPACE_KEY', 'RUN_TOPICS', 'read_bag',
+           'resolve_topic', 'run_series']
 
-#: Topics ``run_series`` needs.
-RUN_TOPICS = (TRUE_STATE, VELOCITY_COMMAND, CONTROLLER_MODE, TARGET_POSITION)
-#: Joint names of the true-state message and the RunSeries arrays they fill.
-_JOINTS = (('trolley', 'trolley_position_m', 'trolley_velocity_mps'),
-           ('hoist', 'cable_length_m', 'cable_rate_mps'),
-           ('sway', 'sway_angle_rad', 'sway_rate_radps'))
+#: Topics ``run_series`` needs: the true state and the decision records.
+RUN_TOPICS = (TRUE_STATE, CONTROLLER_STATE)
 
 #: ``custom_data`` key under which the recorder stores the namespace it ran in.
 NAMESPACE_KEY = 'antisway_ros.namespace'
@@ -227,119 +219,28 @@ def read_bag(path: Union[str, Path], topics: Sequence[TopicSpec] = RECORDED_TOPI
                        messages=messages, custom_data=metadata['custom_data'])
 
 
-@dataclass(frozen=True)
-class SampleSet:
-    """
-    One sensor sample: the next message of each measurement topic.
-
-    ``time_ns`` is the log time of its first message; ``messages`` maps the topic's
-    ``interfaces`` name to (log time ns, message).  ``complete`` is False when a
-    best-effort sample was lost.
-    """
-
-    time_ns: int
-    messages: Dict[str, Tuple[int, object]]
-    complete: bool
-
-
-def sample_sets(bag: RecordedBag,
-                topics: Sequence[TopicSpec] = MEASUREMENT_TOPICS) -> List[SampleSet]:
-    """
-    Group the measurement messages of a bag into sample sets, in time order.
-
-    A set closes when one of its topics comes again, or when a message is more than
-    half a sample period (median period of the first topic) after the set's first
-    message, so that a lost sample does not pull the next sample into its set.
-    """
-    names = [spec.name for spec in topics]
-    events = sorted(((t, names.index(name), name, msg) for name in names
-                     for t, msg in bag[name]), key=lambda e: (e[0], e[1]))
-    first_times = [t for t, _ in bag[names[0]]]
-    periods = [b - a for a, b in zip(first_times, first_times[1:]) if b > a]
-    max_spread_ns = statistics.median(periods) // 2 if periods else None
-    sets: List[SampleSet] = []
-    current: Dict[str, Tuple[int, object]] = {}
-    start_ns = 0
-
-    def close():
-        sets.append(SampleSet(start_ns, dict(current), len(current) == len(names)))
-        current.clear()
-
-    for t, _, name, msg in events:
-        if current and (name in current or
-                        (max_spread_ns is not None and t - start_ns > max_spread_ns)):
-            close()
-        if not current:
-            start_ns = t
-        current[name] = (t, msg)
-    if current:
-        close()
-    return sets
-
-
-def _held(times_ns: np.ndarray, boundaries_ns: np.ndarray) -> np.ndarray:
-    """Index of the last message before each boundary (-1: none yet)."""
-    return np.searchsorted(times_ns, boundaries_ns, side='left') - 1
-
-
 def run_series(bag: RecordedBag, *, v_max_mps: float,
                g_mps2: float = G_STANDARD) -> RunSeries:
     """
-    Turn a recorded run into the core's RunSeries, sampled at the true-state messages.
+    Turn a recorded run into the core's RunSeries, one row per true-state message.
 
     ``t`` and the plant arrays come from the true-state topic (header stamps, s; joints
-    trolley, hoist, sway).  Command, mode, target and the controller state are held:
-    sample k gets the last message received before sample k+1 was received, which is
-    the command computed from sample k (RunSeries holds it from t[k] to t[k+1]).  The
-    target is the one the law reports in that controller state (the target topic,
-    held the same way, without a recorded state): on sim time a target sent during a
-    lockstep run is received at the clock of the sample before the one that takes it.
-    Before the first message: command 0, mode '', target and state NaN.  ``v_max_mps``
-    and ``g_mps2`` are not in the bag: pass the controller's and the plant's.
+    trolley, hoist, sway); the command, mode, target and the law's state from the
+    decision records of ``antisway/state``, paired with the rows by the stamp of the
+    sample each decided on (:func:`antisway_ros.decisions.run_series_from`): the
+    recorder's receive times play no part.  ``v_max_mps`` and ``g_mps2`` are not in
+    the bag: pass the controller's and the plant's.
 
-    Raises BagError if the bag was read without one of RUN_TOPICS or has no true state.
+    Raises BagError if the bag was read without one of RUN_TOPICS, has no true state,
+    or a malformed record.
     """
     missing = [spec.name for spec in RUN_TOPICS if spec.name not in bag.messages]
     if missing:
         raise BagError(f'{bag.path}: read without topic(s) {", ".join(missing)}')
-    states = bag[TRUE_STATE]
+    states = [msg for _, msg in bag[TRUE_STATE]]
     if not states:
         raise BagError(f'{bag.path}: no {TRUE_STATE.name} messages: not a recorded run')
-    columns = {name: np.empty(len(states)) for _, *names in _JOINTS for name in names}
-    for k, (_, msg) in enumerate(states):
-        names = list(msg.name)
-        for joint, position_name, velocity_name in _JOINTS:
-            if joint not in names:
-                raise BagError(f'{bag.path}: {TRUE_STATE.name} message {k} has no joint '
-                               f'{joint!r} (joints: {", ".join(names)})')
-            index = names.index(joint)
-            columns[position_name][k] = msg.position[index]
-            columns[velocity_name][k] = msg.velocity[index]
-    t = np.array([msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec for _, msg in states])
-    received = np.array([log_time for log_time, _ in states], dtype=np.int64)
-    boundaries = np.append(received[1:], np.iinfo(np.int64).max)
-
-    def held(spec, value, before_first):
-        messages = bag[spec]
-        index = _held(np.array([log_time for log_time, _ in messages], dtype=np.int64),
-                      boundaries)
-        values = [value(msg) for _, msg in messages]
-        return np.array([values[i] if i >= 0 else before_first for i in index])
-
-    if CONTROLLER_STATE.name in bag.messages:
-        state_vectors = held(CONTROLLER_STATE, lambda msg: np.asarray(msg.data, dtype=float),
-                             np.full(len(STATE_FIELDS), np.nan))
-    else:
-        state_vectors = np.full((len(states), len(STATE_FIELDS)), np.nan)
-    controller_state = {name: state_vectors[:, STATE_FIELDS.index(name)]
-                        for name in ('psi', 'phi', 'switch_line_phi', 'braking_point_m')}
-    if CONTROLLER_STATE.name in bag.messages:
-        target = state_vectors[:, STATE_FIELDS.index('target_position_m')]
-    else:
-        target = held(TARGET_POSITION, lambda msg: msg.data, np.nan)
-    return RunSeries(
-        t=t, **columns,
-        command_mps=held(VELOCITY_COMMAND, lambda msg: msg.data, 0.0),
-        mode=held(CONTROLLER_MODE, lambda msg: msg.data, ''),
-        target_position_m=target,
-        g_mps2=g_mps2, v_max_mps=v_max_mps, **controller_state)
+    decisions = Decisions.from_messages([msg for _, msg in bag[CONTROLLER_STATE]],
+                                        where=str(bag.path))
+    return run_series_from(states, decisions, v_max_mps=v_max_mps, g_mps2=g_mps2,
+                           where=str(bag.path))

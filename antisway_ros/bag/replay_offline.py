@@ -14,55 +14,52 @@
 """
 Offline replay: a recorded run's measurements through a fresh control law, no ROS.
 
-The regression check before a new version goes on the crane: feed the measurements of
-a bag sample by sample into a new :class:`~antisway_ros.core.law.AntiSwayController`,
-with the targets of the bag at their receive times, and compare its commands with the
-commands recorded in the run.
+The regression check before a new version goes on the crane: step a new
+:class:`~antisway_ros.core.law.AntiSwayController` once per decision the controller
+recorded, on the sample that decision was made on, with the targets of the bag at their
+receive times, and compare its commands with the recorded ones.
 
-How the controller node is mirrored: it steps once per complete sample (a fresh
-accepted reading on each of the four measurement topics) at the time the sample is
-complete; a sample with a lost reading, a non-finite reading or a cable length
-outside [cable_min_m, cable_max_m] is not stepped.  Here a sample is a
-:func:`~antisway_ros.bag.reader.sample_sets` set, stepped at the log time of its last
-message.  Not mirrored: the node's measurement timeout (fault and restart after
-``measurement_timeout_s`` without readings) and parameter changes during the run.
+The steps are the decision records of ``antisway/state``
+(:mod:`antisway_ros.decisions`): step j runs at the record's step time (its sample's
+stamp plus its step delay) on the last reading of each measurement topic received at
+or before the sample's stamp, stamped with its receive time, as the controller stamps
+the readings of unstamped topics.  Nothing is reconstructed: which samples were
+stepped, and on which readings, is in the records.  The controller's stop after its
+measurement timeout is a record too; it is replayed as a step, where the law's own
+sample gate decides.  Not mirrored: the node's restart after that timeout and parameter
+changes during the run.
 
 Targets are taken before the first step after their receive time.  A target received
 at the very time of a step, the rule on sim time, where a whole sample shares one
-clock value, is taken at that step if the controller state recorded for it already
-reports the target, else at the next step: in a lockstep run a target sent during
-sample k reaches the controller after it stepped k, one sent before the run before
-its first step (without a recorded controller state: at that step).
+clock value, is taken at that step if its record already reports the target, else at
+the next step: in a lockstep run a target sent during sample k reaches the controller
+after it stepped k.
 
-Recorded commands are paired with the steps by time: step k takes the first command
-received at or after its own time and no later than the next step's time (inclusive,
-since a recorder on sim time may stamp a command with the next sample's clock).
+The recorded command of a step is the one in its record; a replay to a controller node
+(``compare_commands``) is paired with the recording by the records' sample stamps.
 """
 
 from dataclasses import dataclass
 import math
 from pathlib import Path
-from typing import List, Sequence, Tuple, Union
+from typing import List, Union
 
 import numpy as np
 
-from .reader import read_bag, RecordedBag, sample_sets
+from .reader import read_bag, RecordedBag
 from ..core.config import ControllerConfig
 from ..core.errors import ParameterError
-from ..core.law import AntiSwayController, STATE_FIELDS
-from ..core.plant import Measurements
+from ..core.law import AntiSwayController
+from ..core.sample import Reading, Sample
+from ..decisions import Decisions
 from ..interfaces import CONTROLLER_STATE, MEASUREMENT_TOPICS, TARGET_POSITION
-from ..interfaces import VELOCITY_COMMAND
 
-__all__ = ['ReplayReport', 'compare_commands', 'pair_commands', 'replay_offline',
-           'REPLAY_TOPICS', 'target_steps']
+__all__ = ['ReplayReport', 'compare_commands', 'replay_offline', 'REPLAY_TOPICS',
+           'target_steps', 'recorded_samples']
 
-#: Topics the offline replay reads.
-REPLAY_TOPICS = MEASUREMENT_TOPICS + (TARGET_POSITION, VELOCITY_COMMAND)
-#: Read too when the bag has it: when a target was taken, as the controller saw it.
-_OPTIONAL_TOPICS = (CONTROLLER_STATE,)
-_TARGET_FIELD = STATE_FIELDS.index('target_position_m')
-#: Measurements field of each topic of MEASUREMENT_TOPICS, in order.
+#: Topics the offline replay reads: the measurements, targets and decision records.
+REPLAY_TOPICS = MEASUREMENT_TOPICS + (TARGET_POSITION, CONTROLLER_STATE)
+#: Sample field of each topic of MEASUREMENT_TOPICS, in order.
 _FIELDS = ('sway_angle_rad', 'trolley_velocity_mps', 'trolley_position_m', 'cable_length_m')
 
 
@@ -79,9 +76,7 @@ class ReplayReport:
         Command of the replay under test at each step, m/s: of the fresh law offline
         (``replay_offline``), or received from a controller (``compare_commands``).
     recorded_mps : ndarray
-        Recorded command paired with each step, m/s (NaN: none recorded).
-    skipped_samples : int
-        Samples not stepped (lost, non-finite or implausible reading).
+        Recorded command of each step, m/s (NaN: none recorded).
     tolerance_mps : float
         Largest |difference| that counts as equal, m/s.
 
@@ -90,7 +85,6 @@ class ReplayReport:
     time_s: np.ndarray
     replayed_mps: np.ndarray
     recorded_mps: np.ndarray
-    skipped_samples: int
     tolerance_mps: float
 
     @property
@@ -145,8 +139,7 @@ class ReplayReport:
 
     def summary(self) -> str:
         """Return a one-line account, for a command line."""
-        head = (f'{self.steps} steps, {self.skipped_samples} samples skipped, '
-                f'{self.missing_recorded} without recorded command')
+        head = f'{self.steps} steps, {self.missing_recorded} without recorded command'
         if self.missing_replayed:
             head += f', {self.missing_replayed} without replayed command'
         if self.identical:
@@ -158,63 +151,44 @@ class ReplayReport:
                 f'{self.max_abs_difference_mps:g} m/s')
 
 
-def _pair(steps_ns: Sequence[int], messages: Sequence[Tuple[int, object]]) -> np.ndarray:
-    """Return the index of the message paired with each step (-1: none), see below."""
-    paired = np.full(len(steps_ns), -1)
-    next_message = 0
-    for k, step_ns in enumerate(steps_ns):
-        while next_message < len(messages) and messages[next_message][0] < step_ns:
-            next_message += 1
-        if next_message < len(messages) and (
-                k + 1 == len(steps_ns) or messages[next_message][0] <= steps_ns[k + 1]):
-            paired[k] = next_message
-            next_message += 1
-    return paired
+def _decisions(bag: RecordedBag) -> Decisions:
+    return Decisions.from_messages([msg for _, msg in bag[CONTROLLER_STATE]],
+                                   where=str(bag.path))
 
 
-def pair_commands(steps_ns: Sequence[int], commands: Sequence[Tuple[int, object]]) -> np.ndarray:
-    """
-    Return the command (m/s) paired with each step; NaN where none was recorded.
-
-    ``steps_ns`` are the step times and ``commands`` the (log time ns, Float64) of a
-    bag, both in time order.  Step k takes the first command not taken yet that was
-    received at or after it and no later than step k+1.
-    """
-    values = np.array([msg.data for _, msg in commands] + [np.nan], dtype=float)
-    return values[_pair(steps_ns, commands)]
-
-
-def target_steps(bag: RecordedBag, steps_ns: Sequence[int]) -> List[int]:
+def target_steps(bag: RecordedBag, decisions: Decisions) -> List[int]:
     """
     Return for each target of ``bag``, in order, the index of the step that takes it.
 
-    ``steps_ns`` are the times of the law's steps (ns, increasing); ``len(steps_ns)``
-    means after the last step.  The rule is the module's: the first step after the
-    target's receive time, or the step at that very time if the controller state
-    recorded for it (when the bag was read with it) already reports the target.
+    The steps are the ``decisions`` of the bag; ``len(decisions)`` means after the last
+    one.  The rule is the module's: the first step after the target's receive time, or
+    the step at that very time if its record already reports the target.
     """
-    states = bag.messages.get(CONTROLLER_STATE.name)
-    state_at = _pair(steps_ns, states) if states is not None else np.full(len(steps_ns), -1)
-
-    def reported(k: int, target_m: float) -> bool:
-        if state_at[k] < 0:
-            return True
-        vector = states[state_at[k]][1].data
-        return len(vector) == len(STATE_FIELDS) and vector[_TARGET_FIELD] == target_m
-
+    step_ns, targets = decisions.step_ns, decisions.field('target_position_m')
     taken, k = [], 0
     for log_time, msg in bag[TARGET_POSITION]:
-        while k < len(steps_ns) and (steps_ns[k] < log_time or (
-                steps_ns[k] == log_time and not reported(k, msg.data))):
+        while k < len(step_ns) and (step_ns[k] < log_time or (
+                step_ns[k] == log_time and targets[k] != msg.data)):
             k += 1
         taken.append(k)
     return taken
 
 
-def _sample_usable(values, config: ControllerConfig) -> bool:
-    if not all(math.isfinite(v) for v in values):
-        return False
-    return config.cable_min_m <= values[_FIELDS.index('cable_length_m')] <= config.cable_max_m
+def recorded_samples(bag: RecordedBag, decisions: Decisions) -> List[Sample]:
+    """
+    Return the sample each decision was made on, from the bag's measurements.
+
+    For every measurement topic the last reading received at or before the decision's
+    sample stamp, stamped with its receive time (None before the topic's first).
+    """
+    columns = []
+    for spec in MEASUREMENT_TOPICS:
+        messages = bag[spec]
+        times = np.array([t for t, _ in messages], dtype=np.int64)
+        index = np.searchsorted(times, decisions.stamp_ns, side='right') - 1
+        columns.append([Reading(float(messages[i][1].data), int(times[i]) * 1e-9)
+                        if i >= 0 else None for i in index])
+    return [Sample(**dict(zip(_FIELDS, readings))) for readings in zip(*columns)]
 
 
 def replay_offline(bag: Union[RecordedBag, str, Path], config: ControllerConfig, *,
@@ -222,57 +196,51 @@ def replay_offline(bag: Union[RecordedBag, str, Path], config: ControllerConfig,
     """
     Replay the measurements of ``bag`` through ``AntiSwayController(config)``.
 
-    ``bag`` is a bag folder or a RecordedBag read with at least REPLAY_TOPICS (and the
-    controller state, if the bag has it: see the module notes on targets).  A target
+    ``bag`` is a bag folder or a RecordedBag read with at least REPLAY_TOPICS.  A target
     the law refuses (outside the rails) is skipped, as the controller node does.
-    Raises BagError for a bag that cannot be read or lacks a topic.
+    Raises BagError for a bag that cannot be read, lacks a topic or has a malformed
+    record.
     """
     if not isinstance(bag, RecordedBag):
-        bag = read_bag(bag, REPLAY_TOPICS, optional=_OPTIONAL_TOPICS)
+        bag = read_bag(bag, REPLAY_TOPICS)
+    decisions = _decisions(bag)
     law = AntiSwayController(config)
-    names = [spec.name for spec in MEASUREMENT_TOPICS]
-    steps, samples, skipped = [], [], 0
-    for sample in sample_sets(bag, MEASUREMENT_TOPICS):
-        values = [sample.messages[n][1].data if n in sample.messages else math.nan
-                  for n in names]
-        if not sample.complete or not _sample_usable(values, config):
-            skipped += 1
-            continue
-        steps.append(max(log_time for log_time, _ in sample.messages.values()))
-        samples.append(Measurements(**dict(zip(_FIELDS, values))))
-    targets = list(zip(target_steps(bag, steps), bag[TARGET_POSITION]))
+    targets = list(zip(target_steps(bag, decisions), bag[TARGET_POSITION]))
     offline = []
-    for k, (step_ns, measurements) in enumerate(zip(steps, samples)):
+    for k, (step_ns, sample) in enumerate(zip(decisions.step_ns,
+                                              recorded_samples(bag, decisions))):
         while targets and targets[0][0] == k:
             _, (log_time, msg) = targets.pop(0)
             try:
                 law.set_target(msg.data, log_time * 1e-9)
             except ParameterError:
                 pass  # refused by the node as well: the previous target stands
-        offline.append(law.step(measurements, step_ns * 1e-9).velocity_command_mps)
-    recorded = pair_commands(steps, bag[VELOCITY_COMMAND])
-    return ReplayReport(time_s=np.array(steps, dtype=float) * 1e-9,
-                        replayed_mps=np.array(offline, dtype=float), recorded_mps=recorded,
-                        skipped_samples=skipped, tolerance_mps=tolerance_mps)
+        offline.append(law.step(sample, int(step_ns) * 1e-9).velocity_command_mps)
+    return ReplayReport(time_s=decisions.step_ns * 1e-9,
+                        replayed_mps=np.array(offline, dtype=float),
+                        recorded_mps=decisions.field('velocity_command_mps').copy(),
+                        tolerance_mps=tolerance_mps)
 
 
 def compare_commands(reference: Union[RecordedBag, str, Path],
                      replayed: Union[RecordedBag, str, Path], *,
                      tolerance_mps: float = 1e-9) -> ReplayReport:
     """
-    Compare the commands a controller sent during a replay with the recorded ones.
+    Compare the decisions a controller made during a replay with the recorded ones.
 
-    ``reference`` is the recorded run, ``replayed`` the bag of commands the replay
-    node recorded (``record_commands``), stamped on the reference's clock.  Both are
-    paired with the reference's complete samples.
+    ``reference`` is the recorded run, ``replayed`` the bag the replay node recorded
+    (``record_commands``: the controller's decision records).  Each recorded decision is
+    paired with the replayed decision on the sample of the same stamp (NaN: none).
     """
     if not isinstance(reference, RecordedBag):
-        reference = read_bag(reference, REPLAY_TOPICS)
+        reference = read_bag(reference, (CONTROLLER_STATE,))
     if not isinstance(replayed, RecordedBag):
-        replayed = read_bag(replayed, (VELOCITY_COMMAND,))
-    sets = sample_sets(reference, MEASUREMENT_TOPICS)
-    steps = [max(t for t, _ in s.messages.values()) for s in sets if s.complete]
-    return ReplayReport(time_s=np.array(steps, dtype=float) * 1e-9,
-                        replayed_mps=pair_commands(steps, replayed[VELOCITY_COMMAND]),
-                        recorded_mps=pair_commands(steps, reference[VELOCITY_COMMAND]),
-                        skipped_samples=len(sets) - len(steps), tolerance_mps=tolerance_mps)
+        replayed = read_bag(replayed, (CONTROLLER_STATE,))
+    recorded, answers = _decisions(reference), _decisions(replayed)
+    paired = answers.on(recorded.stamp_ns)
+    commands = answers.field('velocity_command_mps')
+    replayed_mps = np.where(paired >= 0, commands[np.maximum(paired, 0)] if len(commands)
+                            else math.nan, math.nan)
+    return ReplayReport(time_s=recorded.step_ns * 1e-9, replayed_mps=replayed_mps,
+                        recorded_mps=recorded.field('velocity_command_mps').copy(),
+                        tolerance_mps=tolerance_mps)

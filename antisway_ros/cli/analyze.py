@@ -23,8 +23,6 @@ the command and the law's state computed from sample k), and the metrics of
 a comparison table with one column per bag for several, or JSON with ``--json``::
 
     {"bags": [{"bag": path, "name": folder name, "samples": n, "duration_s": s,
-               "pairing": {"gantry/velocity_command": "order" or "time",
-                           "antisway/state": "order" or "time"},
                "v_max_mps": ..., "g_mps2": ..., "position_tolerance_m": ...,
                "sway_tolerance_m": ..., "metrics": {as simulate --json}}],
      "errors": [{"bag": path, "error": one line}], "plots": [png paths]}
@@ -34,30 +32,16 @@ a comparison table with one column per bag for several, or JSON with ``--json``:
 are not in a bag: they come from ``--scenario FILE`` (its controller, plant and
 tolerances), or the options, or the defaults of the controller and the scenario files.
 
-Rows and their pairing
-----------------------
+Rows
+----
 A row is a ``gantry/true_state`` message: ``t`` from its header stamp, the joints
-trolley, hoist, sway.  The law's side comes from ``antisway/state`` (STATE_FIELDS: mode
-code, phase point, switch line, braking point, target) and the command from
-``gantry/velocity_command``: one message of each per law step, so mode and target are
-paired exactly like the command.  Which sample a step answered is not in the message
-(no stamp), and the recorder's receive time does not tell it on sim time: a recorder in
-another process stamps a step of sample k with t_k, t_k+1 or, when it falls behind,
-tens of samples later.  So steps are paired with samples
-
-* by order — step j answered sample j — when the topic has one message per sample.
-  That is the lockstep sim-time run, where the simulated gantry waits for one command
-  per sample, and any run that lost no sample; it is exact whatever the recorder's
-  clock did.  Also with one message less than samples (the recorder stopped before the
-  last answer) unless the receive times place every message in a sample of its own.
-* by time otherwise — a step answered the last sample stamped at or before its receive
-  time — for runs that lost steps.  On a wall clock this is right to within the
-  recorder's latency; on sim time a step may land one sample late, and a run that lost
-  a step on sim time while its recorder fell behind cannot be paired exactly at all.
-
-A sample without a step (lost, or before the controller's first step) holds the
-previous command, mode and target (what the drive and the law hold), with no phase
-point (NaN); before the first step the command is 0 and the mode ''.
+trolley, hoist, sway.  The law's side comes from the decision records on
+``antisway/state`` (:mod:`antisway_ros.decisions`), each carrying the stamp of the
+sample it decided on: row k holds the command, mode and target of the last decision
+on a sample stamped at or before t_k, and the phase point, switch line and braking
+point of a decision on exactly that sample (NaN for a sample the controller did not
+decide on).  Before the first decision the command is 0 and the mode ''.  When the
+recorder received a message plays no part.
 
 Bad input (a missing, truncated or corrupt bag, missing topics, a topic of another
 type, malformed messages, a run without a target) is reported in one line on stderr
@@ -66,159 +50,59 @@ naming the bag and the problem; the other bags are analysed all the same.  Exit 
 """
 
 import argparse
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import json
 import math
 import os
 from pathlib import Path
 import sys
-from typing import Dict, List, Optional, Sequence, Tuple
-
-import numpy as np
+from typing import List, Optional, Sequence
 
 from .simulate import format_metrics, json_ready
 from ..bag.reader import read_bag, RecordedBag, run_series, RUN_TOPICS
 from ..core.config import CONTROLLER_PARAMETERS
 from ..core.errors import AntiswayError, BagError
-from ..core.law import Mode, STATE_FIELDS
 from ..core.metrics import compute_metrics, Metrics, POSITION_TOLERANCE, RunSeries, SWAY_TOLERANCE
 from ..core.params import check_value
 from ..core.scenario import PLANT_PARAMETERS, Scenario
-from ..interfaces import CONTROLLER_STATE, TRUE_STATE, VELOCITY_COMMAND
+from ..interfaces import CONTROLLER_STATE
 from ..plots import plot_phase_plane, plot_time_series
 
 __all__ = ['ANALYSIS_TOPICS', 'BagAnalysis', 'analyze_bag', 'bag_series', 'format_comparison',
-           'labels_for', 'main', 'pair_with_samples']
+           'labels_for', 'main']
 
-#: Topics a bag must have: those of ``bag.reader.run_series`` and the controller state.
-ANALYSIS_TOPICS = RUN_TOPICS + (CONTROLLER_STATE,)
+#: Topics a bag must have: those of ``bag.reader.run_series`` (true state, decisions).
+ANALYSIS_TOPICS = RUN_TOPICS
 #: File names of ``--plot DIR``.
 PHASE_PLANE_PNG = 'phase_plane.png'
 TIME_SERIES_PNG = 'time_series.png'
 
-_MODE_NAMES = tuple(mode.value for mode in Mode)
 _V_MAX = next(spec for spec in CONTROLLER_PARAMETERS if spec.name == 'v_max_mps')
 _G = next(spec for spec in PLANT_PARAMETERS if spec.name == 'g_mps2')
 
 
-def pair_with_samples(stamps_ns: np.ndarray, log_times_ns: np.ndarray) -> Tuple[np.ndarray, str]:
-    """
-    Return the sample each message of a topic answered, and how that was decided.
-
-    ``stamps_ns`` are the samples' stamps and ``log_times_ns`` the messages' receive
-    times (ns, both increasing).  Returns (index into the samples per message, -1 for
-    a message before the first sample; ``'order'`` or ``'time'``), by the rule of the
-    module docstring.  Pairing by order also needs every message received no earlier
-    than one sample period before its sample (a recorder's sim clock lags by at most
-    that), else the messages cannot be one per sample from the first.
-    """
-    n, m = len(stamps_ns), len(log_times_ns)
-    by_time = np.searchsorted(stamps_ns, log_times_ns, side='right') - 1
-    if m == 0:
-        return by_time, 'time'
-    one_per_sample = by_time[0] >= 0 and bool(np.all(np.diff(by_time) > 0))
-    period_ns = int(np.median(np.diff(stamps_ns))) if n > 1 else 0
-    in_order = m <= n and bool(np.all(log_times_ns >= stamps_ns[:m] - period_ns))
-    if in_order and (m == n or (m == n - 1 and not one_per_sample)):
-        return np.arange(m), 'order'
-    return by_time, 'time'
-
-
-def _message_at_samples(index: np.ndarray, n: int) -> np.ndarray:
-    """
-    Return for each of ``n`` samples the index of its message (-1: none).
-
-    ``index`` is the nondecreasing sample index of each message; of several messages
-    paired with one sample the last counts (the newest command is the one the drive
-    holds).
-    """
-    at = np.full(n, -1)
-    last_of_sample = np.append(index[1:] != index[:-1], True) & (index >= 0)
-    at[index[last_of_sample]] = np.nonzero(last_of_sample)[0]
-    return at
-
-
-def _take(values: np.ndarray, at: np.ndarray, fill) -> np.ndarray:
-    if len(values) == 0:
-        return np.full(len(at), fill, dtype=np.asarray(fill).dtype)
-    return np.where(at >= 0, values[np.maximum(at, 0)], fill)
-
-
-def _state_vectors(bag: RecordedBag) -> np.ndarray:
-    messages = bag[CONTROLLER_STATE]
-    for j, (_, msg) in enumerate(messages):
-        if len(msg.data) != len(STATE_FIELDS):
-            raise BagError(f'{bag.path}: {CONTROLLER_STATE.name} message {j} has '
-                           f'{len(msg.data)} values, expected {len(STATE_FIELDS)} '
-                           f'({", ".join(STATE_FIELDS)})')
-    vectors = np.array([msg.data for _, msg in messages], dtype=float)
-    vectors = vectors.reshape(len(messages), len(STATE_FIELDS))
-    codes = vectors[:, STATE_FIELDS.index('mode_code')]
-    bad = np.nonzero(~np.isin(codes, np.arange(len(_MODE_NAMES))))[0]
-    if len(bad):
-        raise BagError(f'{bag.path}: {CONTROLLER_STATE.name} message {bad[0]} has mode_code '
-                       f'{float(codes[bad[0]])!r}, expected a whole number in '
-                       f'0..{len(_MODE_NAMES) - 1} ({", ".join(_MODE_NAMES)})')
-    return vectors
-
-
-def bag_series(bag: RecordedBag, *, v_max_mps: float,
-               g_mps2: float) -> Tuple[RunSeries, Dict[str, str]]:
+def bag_series(bag: RecordedBag, *, v_max_mps: float, g_mps2: float) -> RunSeries:
     """
     Rebuild the RunSeries of a recorded run (see the module docstring).
 
-    ``bag`` was read with at least ANALYSIS_TOPICS.  Returns the series and, for the
-    command and the controller-state topics, how their messages were paired with the
-    samples ('order' or 'time').  Raises BagError for malformed or missing run data.
+    ``bag`` was read with at least ANALYSIS_TOPICS.  Raises BagError for malformed or
+    missing run data.
     """
-    states = bag[TRUE_STATE]
-    for k, (_, msg) in enumerate(states):
-        if not len(msg.position) == len(msg.velocity) == len(msg.name):
-            raise BagError(f'{bag.path}: {TRUE_STATE.name} message {k} has {len(msg.name)} '
-                           f'joint names but {len(msg.position)} positions and '
-                           f'{len(msg.velocity)} velocities')
-    stamps = np.array([msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-                       for _, msg in states], dtype=np.int64)
-    backwards = np.nonzero(np.diff(stamps) <= 0)[0]
-    if len(backwards):
-        raise BagError(f'{bag.path}: {TRUE_STATE.name} stamps do not increase at message '
-                       f'{backwards[0] + 1} (two runs in one bag?)')
-    vectors = _state_vectors(bag)
-    if len(vectors) == 0:
+    series = run_series(bag, v_max_mps=v_max_mps, g_mps2=g_mps2)
+    if not bag[CONTROLLER_STATE]:
         raise BagError(f'{bag.path}: no {CONTROLLER_STATE.name} messages (no controller step '
                        'recorded): nothing to measure')
-    series = run_series(bag, v_max_mps=v_max_mps, g_mps2=g_mps2)
-    n = len(stamps)
-    pairing = {}
-
-    def paired(spec):
-        log_times = np.array([log_time for log_time, _ in bag[spec]], dtype=np.int64)
-        index, pairing[spec.name] = pair_with_samples(stamps, log_times)
-        return _message_at_samples(index, n)
-
-    commands = np.array([msg.data for _, msg in bag[VELOCITY_COMMAND]], dtype=float)
-    command_mps = _take(commands, np.maximum.accumulate(paired(VELOCITY_COMMAND)), 0.0)
-    column = {name: vectors[:, i] for i, name in enumerate(STATE_FIELDS)}
-    stepped = paired(CONTROLLER_STATE)
-    held = np.maximum.accumulate(stepped)
-    mode_names = np.array(_MODE_NAMES)[column['mode_code'].astype(int)]
-    series = replace(
-        series, command_mps=command_mps, mode=_take(mode_names, held, ''),
-        target_position_m=_take(column['target_position_m'], held, math.nan),
-        **{name: _take(column[name], stepped, math.nan)
-           for name in ('psi', 'phi', 'switch_line_phi', 'braking_point_m')})
-    return series, pairing
+    return series
 
 
 @dataclass(frozen=True)
 class BagAnalysis:
-    """One analysed bag: its folder, name, series, metrics and the pairing used."""
+    """One analysed bag: its folder, name, series and metrics."""
 
     path: Path
     name: str
     series: RunSeries
     metrics: Metrics
-    pairing: Dict[str, str]
     v_max_mps: float
     g_mps2: float
     position_tolerance_m: float
@@ -229,7 +113,7 @@ class BagAnalysis:
         return json_ready({
             'bag': str(self.path), 'name': self.name, 'samples': len(self.series.t),
             'duration_s': float(self.series.t[-1] - self.series.t[0]),
-            'pairing': self.pairing, 'v_max_mps': self.v_max_mps, 'g_mps2': self.g_mps2,
+            'v_max_mps': self.v_max_mps, 'g_mps2': self.g_mps2,
             'position_tolerance_m': self.position_tolerance_m,
             'sway_tolerance_m': self.sway_tolerance_m, 'metrics': self.metrics.as_dict()})
 
@@ -244,13 +128,13 @@ def analyze_bag(path, *, v_max_mps: float = _V_MAX.default, g_mps2: float = _G.d
     a target, which has nothing to measure).
     """
     bag = read_bag(path, ANALYSIS_TOPICS)
-    series, pairing = bag_series(bag, v_max_mps=v_max_mps, g_mps2=g_mps2)
+    series = bag_series(bag, v_max_mps=v_max_mps, g_mps2=g_mps2)
     try:
         metrics = compute_metrics(series, position_tolerance_m, sway_tolerance_m)
     except ValueError as err:
         raise BagError(f'{bag.path}: {err}') from None
     return BagAnalysis(path=bag.path, name=bag.path.name, series=series, metrics=metrics,
-                       pairing=pairing, v_max_mps=v_max_mps, g_mps2=g_mps2,
+                       v_max_mps=v_max_mps, g_mps2=g_mps2,
                        position_tolerance_m=position_tolerance_m,
                        sway_tolerance_m=sway_tolerance_m)
 
@@ -270,11 +154,6 @@ _TABLE_ROWS = (
     ('position error, mm', 'position_error_m', 1000.0, '.1f'),
     ('relay switchings', 'switch_count', 1, 'd'),
 )
-
-
-def _pairing_text(pairing: Dict[str, str]) -> str:
-    command, state = pairing[VELOCITY_COMMAND.name], pairing[CONTROLLER_STATE.name]
-    return command if command == state else f'command {command}, state {state}'
 
 
 def labels_for(analyses: Sequence[BagAnalysis]) -> List[str]:
@@ -304,7 +183,6 @@ def format_comparison(analyses: Sequence[BagAnalysis]) -> str:
                          else format(value * scale, fmt))
         lines.append(line(label, cells))
     lines.append(line('samples', [str(len(a.series.t)) for a in analyses]))
-    lines.append(line('steps paired by', [_pairing_text(a.pairing) for a in analyses]))
     return '\n'.join(lines)
 
 
@@ -312,7 +190,7 @@ def _single_report(analysis: BagAnalysis) -> str:
     series = analysis.series
     return (f'{format_metrics(analysis.name, analysis.metrics.as_dict())}\n'
             f'  {len(series.t)} samples over {series.t[-1] - series.t[0]:.2f} s of '
-            f'{analysis.path}; steps paired by {_pairing_text(analysis.pairing)}')
+            f'{analysis.path}')
 
 
 def _settings(args) -> dict:

@@ -34,6 +34,7 @@ change nothing.
 """
 
 import argparse
+import bisect
 from dataclasses import dataclass
 import importlib.util
 import json
@@ -44,21 +45,21 @@ import sys
 import time
 from typing import Callable, List, Optional
 
-import numpy as np
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, Float64MultiArray, String
+from std_msgs.msg import Float64, Float64MultiArray
 
 from .. import interfaces
 from ..bag.writer import COMPRESSIONS
 from ..core.errors import AntiswayError
-from ..core.law import Mode, STATE_FIELDS
+from ..core.law import Mode
 from ..core.metrics import compute_metrics, Metrics, RunSeries
 from ..core.scenario import Scenario
+from ..decisions import Decisions, run_series_from
 from ..nodes.controller import ControllerNode
 from ..nodes.ros_common import qos_profile
 from ..nodes.sim_gantry import SimGantryNode
@@ -74,7 +75,6 @@ LOCKSTEP_TIMEOUT_S = 30.0
 #: s) until DRAIN_IDLE_SPINS in a row brought the recorder no message.
 DRAIN_SPIN_S = 0.01
 DRAIN_IDLE_SPINS = 10
-_MODES = list(Mode)
 
 
 def default_scenario_path() -> Path:
@@ -95,38 +95,29 @@ class RunObserver(Node):
     The operator and the observer of an in-process run (node ``antisway_demo``).
 
     Sends each target of the scenario so that the controller has it before stepping
-    the first sample at or after its time (the core simulator's rule), and keeps, for
-    every sample, the true state and what the controller made of it.  The controller
-    steps every complete sample once, in order (one controller-state message each).  A
-    sample that a sensor dropout of the scenario left incomplete is not stepped: it
-    holds the command and the mode last received (the stop after the controller's
-    measurement timeout comes as a bare command and mode) and has no phase point.
+    the first sample at or after its time (the core simulator's rule), and keeps the
+    true state of every sample and the controller's decision records, which say which
+    sample each decision was made on (:mod:`antisway_ros.decisions`): a sample the
+    controller did not decide on (a sensor dropout left it incomplete) holds the last
+    decision before it, as the drive does.
     """
 
     def __init__(self, scenario: Scenario, **kwargs):
         super().__init__('antisway_demo', **kwargs)
         self.period_s = 1.0 / scenario.plant.sensors.rate_hz
-        self._dropouts = scenario.plant.dropouts
         self._pending = sorted(scenario.targets)
         self.states: List[JointState] = []
         self.targets_by_sample: List[tuple] = []    # (first sample, position m)
-        # Per sample: the controller-state vector (STATE_FIELDS), None until known.
-        self._rows: List[Optional[tuple]] = []
-        self._unpaired: List[tuple] = []   # stepped outputs whose sample is not in yet
-        self._next_stepped = 0             # first sample that may still await its output
-        self._done = 0                     # leading samples whose row is known
-        self._command_mps = 0.0
-        self._mode = ''
+        self._records: List[Float64MultiArray] = []
+        self._record_stamps: List[int] = []         # sample stamp of each record, ns
+        self._record_modes: List[str] = []
+        self._state_stamps: List[int] = []          # header stamp of each true state, ns
         self._target_pub = self.create_publisher(
             Float64, interfaces.TARGET_POSITION.name, qos_profile(interfaces.TARGET_POSITION.qos))
         self.create_subscription(JointState, interfaces.TRUE_STATE.name, self._on_true_state,
                                  qos_profile(interfaces.TRUE_STATE.qos))
         self.create_subscription(Float64MultiArray, interfaces.CONTROLLER_STATE.name,
-                                 self._on_output, qos_profile(interfaces.CONTROLLER_STATE.qos))
-        self.create_subscription(Float64, interfaces.VELOCITY_COMMAND.name, self._on_command,
-                                 qos_profile(interfaces.VELOCITY_COMMAND.qos))
-        self.create_subscription(String, interfaces.CONTROLLER_MODE.name, self._on_mode,
-                                 qos_profile(interfaces.CONTROLLER_MODE.qos))
+                                 self._on_record, qos_profile(interfaces.CONTROLLER_STATE.qos))
         self._send_targets_due(0)
 
     @property
@@ -136,13 +127,15 @@ class RunObserver(Node):
 
     @property
     def samples_done(self) -> int:
-        """Return the number of leading samples whose true state and output are known."""
-        return self._done
+        """
+        Return the number of leading samples whose true state and decision are known.
 
-    def stepped(self, sample: int) -> bool:
-        """Return True if the controller steps ``sample`` (no dropout withheld a reading)."""
-        t = sample * self.period_s
-        return not any(dropout.covers(t) for dropout in self._dropouts)
+        Decisions come in the order of their samples, so every sample stamped at or
+        before the newest decision's sample has all it will get.
+        """
+        if not self._record_stamps:
+            return 0
+        return bisect.bisect_right(self._state_stamps, self._record_stamps[-1])
 
     def _send_targets_due(self, sample: int) -> None:
         t = sample * self.period_s
@@ -152,71 +145,29 @@ class RunObserver(Node):
             self._target_pub.publish(Float64(data=float(position)))
 
     def _on_true_state(self, msg: JointState) -> None:
-        sample = len(self.states)
         self.states.append(msg)
-        self._rows.append(None)
-        if sample and not self.stepped(sample - 1):
-            # The previous sample got no step: it held what the controller last sent.
-            row = [math.nan] * len(STATE_FIELDS)
-            row[STATE_FIELDS.index('mode_code')] = _MODES.index(Mode(self._mode)) \
-                if self._mode else math.nan
-            row[STATE_FIELDS.index('velocity_command_mps')] = self._command_mps
-            self._rows[sample - 1] = tuple(row)
-        self._pair_outputs()
+        self._state_stamps.append(msg.header.stamp.sec * 1_000_000_000
+                                  + msg.header.stamp.nanosec)
         # Sample k is out and the controller is stepping it: a target due at sample
         # k + 1 sent now is taken before that sample is stepped.
         self._send_targets_due(len(self.states))
 
-    def _on_output(self, msg: Float64MultiArray) -> None:
-        output = tuple(msg.data)
-        self._command_mps = output[STATE_FIELDS.index('velocity_command_mps')]
-        self._mode = _MODES[int(output[STATE_FIELDS.index('mode_code')])].value
-        self._unpaired.append(output)
-        self._pair_outputs()
-
-    def _on_command(self, msg: Float64) -> None:
-        self._command_mps = msg.data
-
-    def _on_mode(self, msg: String) -> None:
-        self._mode = msg.data
-
-    def _pair_outputs(self) -> None:
-        while self._unpaired:
-            while (self._next_stepped < len(self.states)
-                   and not self.stepped(self._next_stepped)):
-                self._next_stepped += 1
-            if self._next_stepped == len(self.states):
-                return  # the output of a sample whose true state is still on its way
-            self._rows[self._next_stepped] = self._unpaired.pop(0)
-            self._next_stepped += 1
-        while self._done < len(self._rows) and self._rows[self._done] is not None:
-            self._done += 1
+    def _on_record(self, msg: Float64MultiArray) -> None:
+        decision = Decisions.from_messages([msg], where='antisway/state')
+        self._records.append(msg)
+        self._record_stamps.append(int(decision.stamp_ns[0]))
+        self._record_modes.append(str(decision.modes[0]))
 
     def mode_at(self, sample: int) -> str:
-        """Return the controller's mode after ``sample`` ('' before its first message)."""
-        code = self._rows[sample][STATE_FIELDS.index('mode_code')]
-        return _MODES[int(code)].value if math.isfinite(code) else ''
+        """Return the controller's mode after ``sample`` ('' before its first decision)."""
+        held = bisect.bisect_right(self._record_stamps, self._state_stamps[sample]) - 1
+        return self._record_modes[held] if held >= 0 else ''
 
     def series(self, samples: int, g_mps2: float, v_max_mps: float) -> RunSeries:
-        """Return the first ``samples`` samples as a RunSeries (true state + law output)."""
-        states, outputs = self.states[:samples], np.array(self._rows[:samples], dtype=float)
-        field = {name: outputs[:, i] for i, name in enumerate(STATE_FIELDS)}
-        target = np.full(samples, math.nan)
-        for first, position in self.targets_by_sample:
-            target[first:] = position
-        return RunSeries(
-            t=np.array([s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 for s in states]),
-            trolley_position_m=np.array([s.position[0] for s in states]),
-            trolley_velocity_mps=np.array([s.velocity[0] for s in states]),
-            sway_angle_rad=np.array([s.position[2] for s in states]),
-            sway_rate_radps=np.array([s.velocity[2] for s in states]),
-            cable_length_m=np.array([s.position[1] for s in states]),
-            cable_rate_mps=np.array([s.velocity[1] for s in states]),
-            command_mps=field['velocity_command_mps'],
-            mode=np.array([self.mode_at(k) for k in range(samples)]),
-            target_position_m=target, g_mps2=g_mps2, v_max_mps=v_max_mps,
-            psi=field['psi'], phi=field['phi'], switch_line_phi=field['switch_line_phi'],
-            braking_point_m=field['braking_point_m'])
+        """Return the first ``samples`` samples as a RunSeries (true state + decisions)."""
+        return run_series_from(self.states[:samples],
+                               Decisions.from_messages(self._records, where='antisway/state'),
+                               v_max_mps=v_max_mps, g_mps2=g_mps2)
 
 
 @dataclass

@@ -34,6 +34,11 @@ its sample stays incomplete.  A topic with no accepted reading for
 ``measurement_timeout_s`` stops the drive (command 0, mode fault, ERROR diagnostic
 naming the topic).  The next complete sample resumes control: the law is restarted
 from the measured state and goes on to the target it had.
+
+Every command comes with its decision record on ``antisway/state``
+(:mod:`antisway_ros.decisions`): the law's state and the stamp of the sample it
+decided on (the arrival time of the reading that completed it), the timeout's stop
+included.
 """
 
 import math
@@ -48,9 +53,10 @@ from .ros_common import (declare_parameter_table, MEASUREMENT_FIELDS, qos_profil
 from .. import interfaces
 from ..core.config import CONTROLLER_PARAMETERS, ControllerConfig
 from ..core.errors import ParameterError
-from ..core.law import AntiSwayController, ControlOutput, Mode, STATE_FIELDS
+from ..core.law import AntiSwayController, ControlOutput, Mode
 from ..core.params import ParamSpec
 from ..core.plant import Measurements
+from ..decisions import RECORD_FIELDS, state_record
 
 __all__ = ['ControllerNode', 'NODE_PARAMETERS', 'PARAMETERS', 'main']
 
@@ -257,14 +263,16 @@ class ControllerNode(Node):
         sample = Measurements(**dict(zip(MEASUREMENT_FIELDS, self._latest)))
         output = self._law.step(sample, t)
         self._steps += 1
-        self._publish_output(output)
+        # The sample's stamp: the arrival of the reading that completed it.
+        self._publish_output(output, max(self._arrival_ns), now)
 
-    def _publish_output(self, output: ControlOutput) -> None:
+    def _publish_output(self, output: ControlOutput, sample_stamp_ns: int,
+                        step_ns: int) -> None:
         self._command_mps = float(output.velocity_command_mps)
         self._command_pub.publish(Float64(data=self._command_mps))
-        state = Float64MultiArray(data=[float(v) for v in output.state_vector()])
-        state.layout.dim = [MultiArrayDimension(label=','.join(STATE_FIELDS),
-                                                size=len(STATE_FIELDS), stride=len(STATE_FIELDS))]
+        state = Float64MultiArray(data=state_record(output, sample_stamp_ns, step_ns))
+        state.layout.dim = [MultiArrayDimension(label=','.join(RECORD_FIELDS),
+                                                size=len(RECORD_FIELDS), stride=len(RECORD_FIELDS))]
         self._state_pub.publish(state)
         self._publish_mode(output.mode.value)
 
@@ -297,11 +305,11 @@ class ControllerNode(Node):
                                     f'{self._timeout_ns * 1e-9:g} s on {", ".join(stale)}; '
                                     'drive stopped (fault)')
             if newly_stale:
-                # Command 0 and the mode; no state message: one state per step, so a
-                # recording pairs states with the samples they answered.
-                self._command_mps = 0.0
-                self._command_pub.publish(Float64(data=0.0))
-                self._publish_mode(Mode.FAULT.value)
+                # Command 0 with its record, on the newest reading the node had.
+                accepted = [ns for ns in self._last_accepted_ns if ns is not None]
+                self._publish_output(ControlOutput(0.0, Mode.FAULT,
+                                                   target_position_m=self._target_m),
+                                     max(accepted) if accepted else now, now)
 
     def _publish_diagnostics(self) -> None:
         rejected_total = sum(self._rejected)

@@ -21,15 +21,18 @@ Replay a recorded run's measurements and targets to a controller.
 * Sim time (``publish_clock:=true``): ``/clock`` carries the recorded times and the
   samples go out as fast as possible; the controller must run with ``use_sim_time``.
   With ``lockstep`` (the default) the next sample waits until the controller has
-  answered a complete sample with its command, as with the simulated gantry; after
+  answered a sample the recorded controller decided on (its decision record on
+  ``antisway/state`` says which), as with the simulated gantry; after
   ``lockstep_timeout_s`` of wall time without an answer the replay goes on.
 
-A target goes out just before the sample whose step took it in the recorded run (on
-sim time a target received during sample k was taken at step k+1; see
+The measurements received at one recorded time go out together.  A target goes out
+just before the sample whose step took it in the recorded run (on sim time a target
+received during sample k was taken at step k+1; see
 :func:`antisway_ros.bag.replay_offline.target_steps`).  The recorded bytes are
-published as they are.  With ``record_commands:=DIR`` the
-commands received back are written into a bag there, stamped with the playback time
-(the recording's clock), for ``antisway_ros.bag.replay_offline.compare_commands``.
+published as they are.  With ``record_commands:=DIR`` the commands and decision
+records received back are written into a bag there, stamped with the playback time
+(the recording's clock), for ``antisway_ros.bag.replay_offline.compare_commands``,
+which pairs them with the recording by the records' sample stamps.
 The node finishes after the last sample; ``main`` then exits.
 
 ``replay BAG --offline [--params-file FILE | --scenario FILE] [--tolerance MPS]``
@@ -57,13 +60,14 @@ import yaml
 
 from .ros_common import declare_parameter_table, EXIT_CONFIG_ERROR, message_class
 from .ros_common import qos_profile, run_node, usage_text, wants_help
-from ..bag.reader import read_bag, resolve_topic, sample_sets
+from ..bag.reader import read_bag, resolve_topic
 from ..bag.replay_offline import replay_offline, target_steps
 from ..bag.writer import BagWriter
 from ..core.config import CONTROLLER_PARAMETERS, ControllerConfig
 from ..core.errors import AntiswayError, ParameterError
 from ..core.params import ParamSpec
 from ..core.scenario import Scenario
+from ..decisions import Decisions
 from ..interfaces import CLOCK, CONTROLLER_STATE, MEASUREMENT_TOPICS, TARGET_POSITION
 from ..interfaces import VELOCITY_COMMAND
 
@@ -80,18 +84,18 @@ REPLAY_PARAMETERS = (
               0.0, 1000.0, low_open=True, runtime=False),
     ParamSpec('publish_clock', False, 'Publish /clock with the recorded times and replay as '
               'fast as the controller follows (sim time)', runtime=False),
-    ParamSpec('lockstep', True, 'With publish_clock: wait for the command answering each '
-              'complete sample before the next', runtime=False),
+    ParamSpec('lockstep', True, 'With publish_clock: wait for the decision answering each '
+              'sample the recorded controller decided on before the next', runtime=False),
     ParamSpec('lockstep_timeout_s', 1.0, 'Lockstep: wall time to wait for the command before '
               'going on', 's', 0.0, 60.0, low_open=True, runtime=False),
-    ParamSpec('record_commands', '', 'Bag folder to record the received commands into '
-              '(empty: none)', runtime=False),
+    ParamSpec('record_commands', '', 'Bag folder to record the received commands and '
+              'decision records into (empty: none)', runtime=False),
 )
 
 
 @dataclass(frozen=True)
 class _Step:
-    """Messages published together at one recorded time (ns); a sample awaits a command."""
+    """Messages published together at one recorded time (ns); a sample awaits a decision."""
 
     time_ns: int
     messages: Tuple[Tuple[str, bytes], ...]
@@ -106,15 +110,20 @@ def _decoded(bag, specs):
 
 
 def _playlist(bag) -> List[_Step]:
-    sets = sample_sets(bag, MEASUREMENT_TOPICS)
-    samples = [(s.time_ns, 1, _Step(s.time_ns, tuple((spec.name, s.messages[spec.name][1])
-                                                     for spec in MEASUREMENT_TOPICS
-                                                     if spec.name in s.messages), s.complete))
-               for s in sets]
+    decoded = _decoded(bag, (TARGET_POSITION, CONTROLLER_STATE))
+    decisions = Decisions.from_messages([msg for _, msg in decoded[CONTROLLER_STATE]],
+                                        where=str(bag.path))
+    decided = set(decisions.stamp_ns.tolist())
+    by_time = {}
+    for spec in MEASUREMENT_TOPICS:
+        for t, data in bag[spec]:
+            by_time.setdefault(t, []).append((spec.name, data))
+    samples = [(t, 1, _Step(t, tuple(messages), t in decided))
+               for t, messages in by_time.items()]
     # A target goes out before the sample whose step took it in the recorded run
     # (replay_offline.target_steps): before a sample of its own time, or after it.
-    steps_ns = [max(t for t, _ in s.messages.values()) for s in sets if s.complete]
-    taken = target_steps(_decoded(bag, (TARGET_POSITION, CONTROLLER_STATE)), steps_ns)
+    steps_ns = decisions.step_ns
+    taken = target_steps(decoded, decisions)
     targets = [(t, 0 if k < len(steps_ns) and steps_ns[k] == t else 2,
                 _Step(t, ((TARGET_POSITION.name, data),), False))
                for k, (t, data) in zip(taken, bag[TARGET_POSITION])]
@@ -129,7 +138,7 @@ class ReplayNode(Node):
         values = declare_parameter_table(self, REPLAY_PARAMETERS)
         if not values['bag']:
             raise AntiswayError('replay: no bag given (ros2 run antisway_ros replay BAG)')
-        bag = read_bag(values['bag'], REPLAYED_TOPICS, raw=True, optional=(CONTROLLER_STATE,))
+        bag = read_bag(values['bag'], REPLAYED_TOPICS + (CONTROLLER_STATE,), raw=True)
         self._steps = _playlist(bag)
         if not self._steps:
             raise AntiswayError(f'{bag.path}: no measurements to replay')
@@ -137,7 +146,7 @@ class ReplayNode(Node):
         self._sim_time = values['publish_clock']
         self._lockstep = self._sim_time and values['lockstep']
         self._next = 0
-        self._awaiting = False  # lockstep: a sample is out, its command not yet in
+        self._awaiting = False  # lockstep: a sample is out, its decision not yet in
         self._lockstep_timeouts = 0
         self._playback_ns = self._steps[0].time_ns
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -154,12 +163,15 @@ class ReplayNode(Node):
         if values['record_commands']:
             self._commands = BagWriter(values['record_commands'], custom_data={
                 'antisway_ros.replay_of': str(bag.path)})
-            self._command_topic = self._commands.add_topic(
-                resolve_topic(VELOCITY_COMMAND.name, self.get_namespace()),
-                VELOCITY_COMMAND.type, VELOCITY_COMMAND.qos)
-        self._command_sub = self.create_subscription(
-            message_class(VELOCITY_COMMAND), VELOCITY_COMMAND.name, self._on_command,
-            qos_profile(VELOCITY_COMMAND.qos), raw=True)
+            self._answer_topics = {
+                spec.name: self._commands.add_topic(
+                    resolve_topic(spec.name, self.get_namespace()), spec.type, spec.qos)
+                for spec in (VELOCITY_COMMAND, CONTROLLER_STATE)}
+        self._answer_subs = [
+            self.create_subscription(message_class(spec), spec.name,
+                                     lambda data, name=spec.name: self._on_answer(name, data),
+                                     qos_profile(spec.qos), raw=True)
+            for spec in (VELOCITY_COMMAND, CONTROLLER_STATE)]
         self._timer = self.create_timer(0.0, self._on_timer, clock=self._wall)
         self._watchdog = self.create_timer(values['lockstep_timeout_s'], self._on_watchdog,
                                            clock=self._wall, autostart=False)
@@ -218,10 +230,10 @@ class ReplayNode(Node):
         else:
             self._timer.reset()
 
-    def _on_command(self, data: bytes) -> None:
+    def _on_answer(self, topic: str, data: bytes) -> None:
         if self._commands is not None and not self._commands.closed:
-            self._commands.write(self._command_topic, data, self._playback_time_ns())
-        if self._awaiting:
+            self._commands.write(self._answer_topics[topic], data, self._playback_time_ns())
+        if self._awaiting and topic == CONTROLLER_STATE.name:
             self._go_on()
 
     def _playback_time_ns(self) -> int:
@@ -234,7 +246,7 @@ class ReplayNode(Node):
         if self._awaiting:
             self._lockstep_timeouts += 1
             self.get_logger().warning(
-                f'no command within the lockstep timeout after t = '
+                f'no decision within the lockstep timeout after t = '
                 f'{self._playback_ns * 1e-9:.3f} s; going on', throttle_duration_sec=5.0)
             self._go_on()
 
@@ -248,7 +260,7 @@ class ReplayNode(Node):
             self.finished.set_result(self._next)
 
     def close(self) -> None:
-        """Close the command bag, if any (the commands of the last step may still come)."""
+        """Close the command bag, if any (the answer to the last step may still come)."""
         if self._commands is not None:
             self._commands.close()
 
@@ -262,10 +274,10 @@ USAGE = usage_text(
     'replay BAG',
     'Republish the measurements and targets of a recorded run with their timing, scaled\n'
     'by rate, or on sim time (publish_clock) in lockstep with the controller; optionally\n'
-    'record the commands received back.  Exits after the last sample.\n'
+    'record the commands and decisions received back.  Exits after the last sample.\n'
     'replay BAG --offline [--params-file FILE | --scenario FILE]: the regression check\n'
     'without ROS (replay BAG --offline --help).',
-    REPLAY_PARAMETERS, (VELOCITY_COMMAND,), REPLAYED_TOPICS + (CLOCK,))
+    REPLAY_PARAMETERS, (VELOCITY_COMMAND, CONTROLLER_STATE), REPLAYED_TOPICS + (CLOCK,))
 
 #: Sections of a ROS parameter file that configure the controller, in the order they
 #: apply (a node's own section overrides the wildcard).
