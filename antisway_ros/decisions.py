@@ -145,20 +145,34 @@ class Decisions:
         return np.array([_MODES[int(code)].value for code in self.field('mode_code')],
                         dtype=str)
 
+    def rows(self, stamps_ns: np.ndarray) -> np.ndarray:
+        """
+        Return for each record the sample it was made on, as an index into ``stamps_ns``.
+
+        ``stamps_ns`` are the stamps of the run's samples (the simulator's true states,
+        increasing).  A record belongs to the latest sample stamped at or before its own
+        sample stamp: equal when the readings carry the sensor's stamp (or arrive on
+        the sample's sim clock), a transport latency later when stamped by arrival,
+        never earlier (-1: before the first sample).
+        """
+        return np.searchsorted(np.asarray(stamps_ns, dtype=np.int64), self.stamp_ns,
+                               side='right') - 1
+
     def held_at(self, stamps_ns: np.ndarray) -> np.ndarray:
         """
-        Return for each sample stamp the last record decided on it or before (-1: none).
+        Return for each sample the last record made on it or an earlier one (-1: none).
 
-        That decision's command is what the drive holds from that sample on.
+        That record's command is what the drive holds from that sample on.
         """
-        return np.searchsorted(self.stamp_ns, np.asarray(stamps_ns, dtype=np.int64),
+        return np.searchsorted(self.rows(stamps_ns), np.arange(len(stamps_ns)),
                                side='right') - 1
 
     def on(self, stamps_ns: np.ndarray) -> np.ndarray:
-        """Return for each sample stamp the last record decided on exactly it (-1: none)."""
+        """Return for each sample the last record made on exactly it (-1: none)."""
         held = self.held_at(stamps_ns)
+        rows = self.rows(stamps_ns)
         exact = held >= 0
-        exact[exact] = self.stamp_ns[held[exact]] == np.asarray(stamps_ns)[exact]
+        exact[exact] = rows[held[exact]] == np.nonzero(exact)[0]
         return np.where(exact, held, -1)
 
 
@@ -168,11 +182,13 @@ def run_series_from(true_states: Sequence[object], decisions: Decisions, *,
     Return the RunSeries of a run: one row per true-state message, decisions by stamp.
 
     ``true_states`` are ``sensor_msgs/JointState`` messages (joints trolley, hoist,
-    sway; rclpy or rosbags objects) of increasing header stamps.  Row k takes the
-    command, mode and target of the last decision on a sample stamped at or before t_k
-    (command 0, mode '' and target NaN before the first), and the phase point, switch
-    line and braking point of a decision on exactly that sample (NaN when the sample
-    was not decided on).  Raises BagError naming ``where`` for malformed true states.
+    sway; rclpy or rosbags objects) of increasing header stamps.  Each decision was
+    made on the latest sample stamped at or before its sample stamp
+    (:meth:`Decisions.rows`); row k takes the command, mode and target of the last
+    decision made on sample k or before (command 0, mode '' and target NaN before the
+    first), and the phase point, switch line and braking point of a decision made on
+    sample k itself (NaN when it was not decided on).  Raises BagError naming ``where``
+    for malformed true states.
     """
     prefix = f'{where}: ' if where else ''
     n = len(true_states)

@@ -74,9 +74,12 @@ MARKERS = TopicSpec('gantry/markers', 'visualization_msgs/msg/MarkerArray',
 TARGET_POSITION = TopicSpec('antisway/target_position', 'std_msgs/msg/Float64',
                             'm, trolley target on the rail', LATCHED_QOS)
 CONTROLLER_STATE = TopicSpec('antisway/state', 'std_msgs/msg/Float64MultiArray',
-                             'every step, in order: mode_code, psi, phi (decision phase point, '
-                             'move frame, dimensionless), switch_line_phi, braking_point_m, '
-                             'target_position_m, velocity_level_mps, velocity_command_mps',
+                             'the decision record of every step, in order: mode_code, psi, phi '
+                             '(decision phase point, move frame, dimensionless), '
+                             'switch_line_phi, braking_point_m, target_position_m, '
+                             'velocity_level_mps, velocity_command_mps, then the stamp of the '
+                             'sample decided on, sample_stamp_sec, sample_stamp_nanosec, and '
+                             'step_delay_s (step time minus that stamp, s)',
                              STATE_QOS)
 CONTROLLER_MODE = TopicSpec('antisway/mode', 'std_msgs/msg/String',
                             'idle, start, cruise, braking, settled, fault', LATCHED_QOS)

@@ -38,6 +38,7 @@ from antisway_ros.bag.writer import TYPESTORE
 from antisway_ros.cli import analyze
 from antisway_ros.cli.simulate import json_ready
 from antisway_ros.core.law import Mode, STATE_FIELDS
+from antisway_ros.decisions import RECORD_FIELDS
 from antisway_ros.core.scenario import Scenario
 from antisway_ros.core.simulator import run_scenario
 from antisway_ros.nodes.controller import ControllerNode
@@ -104,30 +105,39 @@ def true_state(series, k, stamp_ns):
 
 def state_vector(values):
     return Float64MultiArray(
-        layout=MultiArrayLayout(dim=[MultiArrayDimension(label=','.join(STATE_FIELDS),
+        layout=MultiArrayLayout(dim=[MultiArrayDimension(label=','.join(RECORD_FIELDS),
                                                          size=len(values),
                                                          stride=len(values))],
                                 data_offset=0),
         data=np.array(values, dtype=float))
 
 
-def controller_state(series, k):
-    """Return the state vector of step k (the velocity level is not in a RunSeries: NaN)."""
+def controller_state(series, k, sample_stamp_ns):
+    """
+    Return the decision record of step k, made on the sample stamped ``sample_stamp_ns``.
+
+    The velocity level is not in a RunSeries: NaN.
+    """
+    sec, nanosec = divmod(int(sample_stamp_ns), 1_000_000_000)
     values = {'mode_code': MODE_CODES.index(series.mode[k]), 'psi': series.psi[k],
               'phi': series.phi[k], 'switch_line_phi': series.switch_line_phi[k],
               'braking_point_m': series.braking_point_m[k],
               'target_position_m': series.target_position_m[k],
-              'velocity_level_mps': math.nan, 'velocity_command_mps': series.command_mps[k]}
-    return state_vector([values[name] for name in STATE_FIELDS])
+              'velocity_level_mps': math.nan, 'velocity_command_mps': series.command_mps[k],
+              'sample_stamp_sec': sec, 'sample_stamp_nanosec': nanosec, 'step_delay_s': 0.0}
+    return state_vector([values[name] for name in RECORD_FIELDS])
 
 
-def tape(series, *, step_lag=None, state_lag=None, latency_ns=0, drop_steps=()):
+def tape(series, *, step_lag=None, state_lag=None, latency_ns=0, arrival_ns=0,
+         drop_steps=()):
     """
     Return the (log time ns, topic spec, message) a recorder gets during a run.
 
     ``step_lag[k]`` / ``state_lag[k]``: samples by which the recorder's clock is ahead
     when it receives the answer to sample k / the true state k; ``latency_ns`` is added
-    to every controller message; the steps in ``drop_steps`` were never made.
+    to every controller message; ``arrival_ns`` is how much later than the true state's
+    stamp the controller stamps the sample (its readings' arrival); the steps in
+    ``drop_steps`` were never made.
     """
     stamps = sample_stamps_ns(series)
     n = len(stamps)
@@ -147,7 +157,8 @@ def tape(series, *, step_lag=None, state_lag=None, latency_ns=0, drop_steps=()):
         log_ns = stamps[k] + step_lag[k] * period_ns + latency_ns
         messages.append((log_ns, interfaces.VELOCITY_COMMAND,
                          Float64(data=float(series.command_mps[k]))))
-        messages.append((log_ns, interfaces.CONTROLLER_STATE, controller_state(series, k)))
+        messages.append((log_ns, interfaces.CONTROLLER_STATE,
+                         controller_state(series, k, stamps[k] + arrival_ns)))
         if series.mode[k] != mode:
             mode = series.mode[k]
             messages.append((log_ns, interfaces.CONTROLLER_MODE, String(data=str(mode))))
@@ -226,8 +237,9 @@ def short_bag(short_run, tmp_path_factory):
 
 
 @pytest.mark.parametrize('variant', ['same_sample', 'one_sample_late', 'recorder_behind',
-                                     'recorder_behind_stopped_early'])
+                                     'recorder_behind_stopped_early', 'stamped_by_arrival'])
 def test_bag_of_a_run_gives_the_runs_metrics(nominal, tmp_path, variant):
+    """The records' sample stamps pair them, whenever the recorder received them."""
     scenario, record = nominal
     n = len(record.series.t)
     # As in a recording by a recorder in its own process: up to 35 samples late.
@@ -236,25 +248,25 @@ def test_bag_of_a_run_gives_the_runs_metrics(nominal, tmp_path, variant):
             'one_sample_late': {'step_lag': np.ones(n, dtype=int)},
             'recorder_behind': behind,
             # Stopped after the last true state, before its answer.
-            'recorder_behind_stopped_early': dict(behind, drop_steps={n - 1})}[variant]
+            'recorder_behind_stopped_early': dict(behind, drop_steps={n - 1}),
+            # Readings stamped on arrival, 0.7 of a period after they were taken.
+            'stamped_by_arrival': dict(behind, arrival_ns=7_000_000)}[variant]
     bag = write_bag(tmp_path / variant, tape(record.series, **lags))
     analysis = analyze.analyze_bag(bag, v_max_mps=scenario.controller.v_max_mps,
                                    g_mps2=scenario.plant.g_mps2)
-    assert analysis.pairing == {interfaces.VELOCITY_COMMAND.name: 'order',
-                                interfaces.CONTROLLER_STATE.name: 'order'}
     unanswered = lags.get('drop_steps', ())
     assert_same_series(analysis.series, record.series, ignore_law_at=unanswered)
     assert_same_metrics(analysis.metrics.as_dict(), record.metrics.as_dict())
 
 
-def test_a_run_that_lost_a_step_is_paired_by_receive_time(nominal, tmp_path):
+def test_a_sample_without_a_decision_holds_the_one_before(nominal, tmp_path):
     _, record = nominal
     series = record.series
     lost = int(np.searchsorted(series.t, 10.0))  # mid-cruise
     assert series.mode[lost] == 'cruise'
-    bag = write_bag(tmp_path / 'lost', tape(series, latency_ns=700_000, drop_steps={lost}))
+    bag = write_bag(tmp_path / 'lost', tape(series, latency_ns=700_000, drop_steps={lost},
+                                            step_lag=monotone_lag(len(series.t), 5, seed=3)))
     analysis = analyze.analyze_bag(bag)
-    assert set(analysis.pairing.values()) == {'time'}
     # The drive and the law hold the previous command, mode and target over the lost
     # step (the same values in cruise); the phase point was not computed.
     assert_same_series(analysis.series, series, ignore_law_at=[lost])
@@ -375,16 +387,16 @@ def bad_bag(case, tmp_path, good_bag, short_run):
         return write_bag(path, messages, {interfaces.CONTROLLER_STATE.name: None}), \
             'topic(s) missing: /antisway/state'
     if case == 'wrong_type':
-        messages = [(t, spec, String(data=str(msg.data)) if spec == interfaces.VELOCITY_COMMAND
+        messages = [(t, spec, String(data=str(msg.data)) if spec == interfaces.CONTROLLER_STATE
                      else msg) for t, spec, msg in messages]
-        return write_bag(path, messages, {interfaces.VELOCITY_COMMAND.name:
+        return write_bag(path, messages, {interfaces.CONTROLLER_STATE.name:
                                           'std_msgs/msg/String'}), \
-            'has type std_msgs/msg/String, expected std_msgs/msg/Float64'
+            'has type std_msgs/msg/String, expected std_msgs/msg/Float64MultiArray'
     if case == 'short_state_vector':
         messages = [(t, spec, state_vector(msg.data[:3])
                      if spec == interfaces.CONTROLLER_STATE else msg)
                     for t, spec, msg in messages]
-        return write_bag(path, messages), 'has 3 values, expected 8'
+        return write_bag(path, messages), 'has 3 values, expected 11'
     if case == 'short_joint_state':
         def shortened(msg):
             return JointState(header=msg.header, name=msg.name, position=msg.position[:2],
@@ -414,7 +426,7 @@ def bad_bag(case, tmp_path, good_bag, short_run):
     if case == 'two_runs':
         last = max(t for t, _, _ in messages)
         again = [(last + t + 1, spec, msg) for t, spec, msg in messages]
-        return write_bag(path, messages + again), 'stamps do not increase'
+        return write_bag(path, messages + again), 'two runs in one recording'
     raise AssertionError(case)
 
 
@@ -524,7 +536,6 @@ def test_a_live_sim_time_run_recorded_analyses_to_the_core_runs_metrics(tmp_path
     analysis = analyze.analyze_bag(tmp_path / 'live', v_max_mps=scenario.controller.v_max_mps,
                                    g_mps2=scenario.plant.g_mps2)
     assert len(analysis.series.t) == n
-    assert set(analysis.pairing.values()) == {'order'}
     assert list(analysis.series.mode) == list(live.series.mode)
     got, expected = analysis.metrics.as_dict(), live.metrics.as_dict()
     assert (got['switch_count'], got['settled']) == (expected['switch_count'], True)

@@ -339,3 +339,18 @@ def test_a_signalled_demo_closes_its_bag(tmp_path, processes, signum):
     assert 0 < len(samples) < 6000
     assert metadata_count(tmp_path / 'bags' / 'run') == len(mcap_messages(
         tmp_path / 'bags' / 'run'))
+
+
+def test_a_demo_on_a_full_disk_says_so_and_exits_2_with_a_readable_bag(tmp_path, processes):
+    scenario = write_scenario(tmp_path / 'long.yaml')
+    demo = processes([sys.executable, '-m', 'antisway_ros', 'demo', '--scenario',
+                      str(scenario), '--output-dir', str(tmp_path / 'bags'), '--bag-name',
+                      'run', '--full'], preexec_fn=limit_file_size)
+    status, log = demo.finish()
+    assert status == 2, log
+    assert 'Traceback' not in log
+    assert re.search(r'error: recording failed: .*write failed \(File too large\)', log), log
+    bag = read_bag(tmp_path / 'bags' / 'run')
+    assert 0 < len(bag[interfaces.TRUE_STATE]) < 6000
+    assert metadata_count(tmp_path / 'bags' / 'run') == len(mcap_messages(
+        tmp_path / 'bags' / 'run'))

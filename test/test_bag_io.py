@@ -23,7 +23,7 @@ import math
 from pathlib import Path
 import shutil
 
-from antisway_ros.bag import BagWriter, read_bag, repair_bag, rosbag_qos, sample_sets
+from antisway_ros.bag import BagWriter, read_bag, repair_bag, rosbag_qos
 from antisway_ros.bag.writer import qos_spec
 from antisway_ros.core.errors import BagError
 from antisway_ros.interfaces import CABLE_LENGTH, CONTROLLER_MODE, MEASUREMENT_TOPICS
@@ -261,22 +261,6 @@ def test_namespace_resolves_relative_names(tmp_path):
     assert_one_line_error(tmp_path / 'ns', '/gantry/sway_angle', [SWAY_ANGLE])
     got = read_bag(tmp_path / 'ns', [SWAY_ANGLE], namespace='/crane1')[SWAY_ANGLE]
     assert [(t, m.data) for t, m in got] == [(7, 0.5)]
-
-
-def test_sample_sets_keep_a_lost_sample_out_of_the_next_set(tmp_path):
-    run = []
-    for k in range(4):
-        for spec in MEASUREMENT_TOPICS:
-            if (k, spec) != (1, SWAY_ANGLE):  # sample 1 lost its (first) sway reading
-                msg = Float64(data=float(k))
-                run.append((spec, k * SAMPLE_NS + 1000 * MEASUREMENT_TOPICS.index(spec), msg,
-                            serialize_message(msg)))
-    bag = read_bag(write_bag(tmp_path / 'lossy', run, MEASUREMENT_TOPICS), MEASUREMENT_TOPICS)
-    sets = sample_sets(bag)
-    assert [s.time_ns for s in sets] == [0, SAMPLE_NS + 1000, 2 * SAMPLE_NS, 3 * SAMPLE_NS]
-    assert [s.complete for s in sets] == [True, False, True, True]
-    for k, sample in enumerate(sets):
-        assert {msg.data for _, msg in sample.messages.values()} == {k}
 
 
 def test_repair_recovers_every_message_flushed_before_a_kill(tmp_path):

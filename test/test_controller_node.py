@@ -25,7 +25,8 @@ import time
 from antisway_ros import interfaces
 from antisway_ros.core.config import CONTROLLER_PARAMETERS
 from antisway_ros.core.errors import ParameterError
-from antisway_ros.core.law import AntiSwayController, STATE_FIELDS
+from antisway_ros.core.law import AntiSwayController, Mode
+from antisway_ros.decisions import RECORD_FIELDS
 from antisway_ros.core.plant import Measurements
 from antisway_ros.nodes.controller import ControllerNode, main, NODE_PARAMETERS
 from antisway_ros.nodes.ros_common import qos_profile
@@ -140,11 +141,14 @@ def test_one_command_per_complete_sample_with_the_state_layout(rig):
     assert gantry.commands[0] == pytest.approx(1.0)
     assert spin_until(lambda: gantry.modes[-1] == 'start')
     state = gantry.states[0]
-    assert state.layout.dim[0].label == ','.join(STATE_FIELDS)
-    assert len(state.data) == len(STATE_FIELDS)
-    fields = dict(zip(STATE_FIELDS, state.data))
+    assert state.layout.dim[0].label == ','.join(RECORD_FIELDS)
+    assert len(state.data) == len(RECORD_FIELDS)
+    fields = dict(zip(RECORD_FIELDS, state.data))
     assert fields['target_position_m'] == 20.0
     assert fields['velocity_command_mps'] == gantry.commands[0]
+    # Each record names the sample it decided on: the /clock its readings came with.
+    stamps = [(r.data[-3], r.data[-2], r.data[-1]) for r in gantry.states]
+    assert stamps == [(0.0, 0.0, 0.0), (0.0, 10_000_000.0, 0.0), (0.0, 20_000_000.0, 0.0)]
 
 
 @pytest.mark.parametrize('index, bad', [
@@ -172,7 +176,7 @@ def test_bad_reading_is_rejected_counted_and_never_stepped(rig, index, bad):
     law = AntiSwayController(controller.config)
     law.set_target(20.0, 0.0)
     expected = law.step(Measurements(*second), 0.2).state_vector()
-    np.testing.assert_array_equal(gantry.states[0].data, expected)
+    np.testing.assert_array_equal(gantry.states[0].data[:len(expected)], expected)
 
 
 def test_cable_length_range_follows_the_parameters(rig):
@@ -196,6 +200,12 @@ def test_stale_topic_stops_the_drive_and_fresh_data_resumes(rig):
     assert spin_until(lambda: len(gantry.commands) == 2)
     assert gantry.commands[1] == 0.0
     assert spin_until(lambda: gantry.modes[-1] == 'fault')
+    # The stop comes with its record too, on the newest reading the controller had.
+    assert spin_until(lambda: len(gantry.states) == 2)
+    stop = dict(zip(RECORD_FIELDS, gantry.states[1].data))
+    assert (stop['velocity_command_mps'], stop['mode_code']) == (0.0, Mode.FAULT.code)
+    assert stop['sample_stamp_sec'] + 1e-9 * stop['sample_stamp_nanosec'] <= t + 1e-9
+    assert stop['sample_stamp_sec'] + 1e-9 * stop['sample_stamp_nanosec'] > 0.2
     status, keys = latest_diagnostic(gantry, spin_until, t)
     assert status.level == DiagnosticStatus.ERROR
     assert TOPICS[CABLE] in status.message
@@ -218,7 +228,7 @@ def test_target_outside_the_rails_is_refused_and_the_previous_kept(rig):
     def step_and_read_target(t):
         gantry.sample(t)
         assert spin_until(lambda: len(gantry.states) == len(targets) + 1)
-        targets.append(dict(zip(STATE_FIELDS, gantry.states[-1].data))['target_position_m'])
+        targets.append(dict(zip(RECORD_FIELDS, gantry.states[-1].data))['target_position_m'])
 
     gantry.target(20.0)
     step_and_read_target(0.0)

@@ -40,6 +40,7 @@ from antisway_ros.core.errors import BagError
 from antisway_ros.core.law import AntiSwayController
 from antisway_ros.core.plant import PlantConfig
 from antisway_ros.core.simulator import run_closed_loop
+from antisway_ros.decisions import RECORD_FIELDS, state_record
 from antisway_ros.nodes.controller import ControllerNode
 from antisway_ros.nodes.recorder import RecorderNode
 from antisway_ros.nodes.replay import ReplayNode
@@ -85,8 +86,9 @@ class Tape:
         out = self.law.step(measurements, t)
         self.messages.append((interfaces.VELOCITY_COMMAND, ns(t),
                               Float64(data=float(out.velocity_command_mps))))
+        # Made on the sample of its own time, as the node stamps a lockstep sample.
         self.messages.append((interfaces.CONTROLLER_STATE, ns(t),
-                              Float64MultiArray(data=[float(v) for v in out.state_vector()])))
+                              Float64MultiArray(data=state_record(out, ns(t), ns(t)))))
         if out.mode.value != self.mode:
             self.mode = out.mode.value
             self.messages.append((interfaces.CONTROLLER_MODE, ns(t), String(data=self.mode)))
@@ -140,7 +142,6 @@ def test_offline_replay_of_an_unchanged_law_reproduces_every_command(taped_run, 
     report = replay_offline(write_tape(tmp_path / 'run', messages), CONFIG)
     assert report.steps == len(record.series.t)
     assert report.identical, report.summary()
-    assert report.skipped_samples == 0
     assert math.isnan(report.first_difference_s)
     # The simulator steps at k * period, the replay at the bag's integer nanoseconds.
     assert report.max_abs_difference_mps < 1e-12
@@ -148,13 +149,17 @@ def test_offline_replay_of_an_unchanged_law_reproduces_every_command(taped_run, 
 
 def test_offline_replay_finds_one_changed_command(taped_run, tmp_path):
     record, messages = taped_run
-    commands = [i for i, (spec, _, _) in enumerate(messages)
-                if spec is interfaces.VELOCITY_COMMAND]
-    changed = commands[300]
-    original = messages[changed][2].data
+    records = [i for i, (spec, _, _) in enumerate(messages)
+               if spec is interfaces.CONTROLLER_STATE]
+    changed = records[300]
+    field = RECORD_FIELDS.index('velocity_command_mps')
 
     def edit(index, spec, msg):
-        return Float64(data=original + 0.25) if index == changed else msg
+        if index != changed:
+            return msg
+        data = list(msg.data)
+        data[field] += 0.25
+        return Float64MultiArray(data=data)
     report = replay_offline(write_tape(tmp_path / 'run', messages, edit), CONFIG)
     assert report.difference_count == 1
     assert report.first_difference_s == pytest.approx(record.series.t[300], abs=1e-9)
@@ -173,15 +178,18 @@ def test_offline_replay_with_other_parameters_differs_from_the_start_of_the_move
     assert report.max_abs_difference_mps >= 0.2 - 1e-9
 
 
-def test_offline_replay_skips_a_sample_with_a_lost_reading(taped_run, tmp_path):
+def test_offline_replay_steps_exactly_the_recorded_decisions(taped_run, tmp_path):
+    """A sample the controller did not decide on is not stepped, whatever readings came."""
     record, messages = taped_run
-    sway = [i for i, (spec, _, _) in enumerate(messages) if spec is interfaces.SWAY_ANGLE]
-    lost = sway[100]
-    kept = messages[:lost] + messages[lost + 1:]
+    records = [i for i, (spec, _, _) in enumerate(messages)
+               if spec is interfaces.CONTROLLER_STATE]
+    undecided = records[100]
+    kept = messages[:undecided] + messages[undecided + 1:]
     report = replay_offline(write_tape(tmp_path / 'run', kept), CONFIG)
-    assert report.skipped_samples == 1
     assert report.steps == len(record.series.t) - 1
-    # The law never saw sample 100; from there on it may legitimately differ.
+    np.testing.assert_allclose(report.time_s[99:101], record.series.t[[99, 101]], rtol=0,
+                               atol=1e-12)
+    # The law never stepped sample 100; from there on it may legitimately differ.
     assert np.array_equal(report.replayed_mps[:100], report.recorded_mps[:100])
     assert report.missing_recorded == 0
 

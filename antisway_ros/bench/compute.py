@@ -38,10 +38,10 @@ import numpy as np
 
 from .alternatives import method, RecordingController
 from .common import finite_or_none, percentile_summary
-from ..core.law import STATE_FIELDS
 from ..core.plant import GantryPlant
 from ..core.scenario import Scenario
 from ..core.simulator import run_closed_loop, run_scenario
+from ..decisions import RECORD_FIELDS, state_record
 
 __all__ = ['time_law_steps', 'simulator_speed', 'bag_throughput']
 
@@ -132,8 +132,8 @@ def _bag_messages(scenario: Scenario) -> tuple:
                              sway_tolerance_m=scenario.sway_tolerance_m, on_sample=on_sample)
     samples = [p for kind, _, p in recorder.events if kind == 'step']
     targets = [(t, p) for kind, t, p in recorder.events if kind == 'target']
-    dim = [dimension(label=','.join(STATE_FIELDS), size=len(STATE_FIELDS),
-                     stride=len(STATE_FIELDS))]
+    dim = [dimension(label=','.join(RECORD_FIELDS), size=len(RECORD_FIELDS),
+                     stride=len(RECORD_FIELDS))]
     messages = []
     mode = None
     for (t, state, out), sample in zip(rows, samples):
@@ -156,9 +156,10 @@ def _bag_messages(scenario: Scenario) -> tuple:
         # The command answers the sample: received after it, before the next one.
         messages.append((t_ns + 2000, itf.VELOCITY_COMMAND,
                          f64(data=float(out.velocity_command_mps))))
+        # Its record: made on the sample completed at t_ns + 1000, published with it.
         messages.append((t_ns + 2000, itf.CONTROLLER_STATE, array(
             layout=layout(dim=dim, data_offset=0),
-            data=np.array(out.state_vector(), dtype=float))))
+            data=np.array(state_record(out, t_ns + 1000, t_ns + 2000), dtype=float))))
         if out.mode.value != mode:
             mode = out.mode.value
             messages.append((t_ns + 2000, itf.CONTROLLER_MODE, string(data=mode)))

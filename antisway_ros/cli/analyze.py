@@ -37,11 +37,12 @@ Rows
 A row is a ``gantry/true_state`` message: ``t`` from its header stamp, the joints
 trolley, hoist, sway.  The law's side comes from the decision records on
 ``antisway/state`` (:mod:`antisway_ros.decisions`), each carrying the stamp of the
-sample it decided on: row k holds the command, mode and target of the last decision
-on a sample stamped at or before t_k, and the phase point, switch line and braking
-point of a decision on exactly that sample (NaN for a sample the controller did not
-decide on).  Before the first decision the command is 0 and the mode ''.  When the
-recorder received a message plays no part.
+sample it decided on, which places it at the latest true state stamped at or before
+it: row k holds the command, mode and target of the last decision made on sample k or
+before, and the phase point, switch line and braking point of a decision made on
+sample k itself (NaN for a sample the controller did not decide on).  Before the first
+decision the command is 0 and the mode ''.  When the recorder received a message plays
+no part.
 
 Bad input (a missing, truncated or corrupt bag, missing topics, a topic of another
 type, malformed messages, a run without a target) is reported in one line on stderr

@@ -35,7 +35,7 @@ change nothing.
 
 import argparse
 import bisect
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import importlib.util
 import json
 import math
@@ -45,6 +45,7 @@ import sys
 import time
 from typing import Callable, List, Optional
 
+import numpy as np
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -55,7 +56,7 @@ from std_msgs.msg import Float64, Float64MultiArray
 
 from .. import interfaces
 from ..bag.writer import COMPRESSIONS
-from ..core.errors import AntiswayError
+from ..core.errors import AntiswayError, BagError
 from ..core.law import Mode
 from ..core.metrics import compute_metrics, Metrics, RunSeries
 from ..core.scenario import Scenario
@@ -160,14 +161,26 @@ class RunObserver(Node):
 
     def mode_at(self, sample: int) -> str:
         """Return the controller's mode after ``sample`` ('' before its first decision)."""
-        held = bisect.bisect_right(self._record_stamps, self._state_stamps[sample]) - 1
+        # The last decision made on this sample or before: stamped before the next one.
+        if sample + 1 < len(self._state_stamps):
+            held = bisect.bisect_left(self._record_stamps, self._state_stamps[sample + 1]) - 1
+        else:
+            held = len(self._record_stamps) - 1
         return self._record_modes[held] if held >= 0 else ''
 
     def series(self, samples: int, g_mps2: float, v_max_mps: float) -> RunSeries:
-        """Return the first ``samples`` samples as a RunSeries (true state + decisions)."""
-        return run_series_from(self.states[:samples],
-                               Decisions.from_messages(self._records, where='antisway/state'),
-                               v_max_mps=v_max_mps, g_mps2=g_mps2)
+        """
+        Return the first ``samples`` samples as a RunSeries (true state + decisions).
+
+        The target is the one sent, from its sample on, as the core simulator has it.
+        """
+        series = run_series_from(self.states[:samples],
+                                 Decisions.from_messages(self._records, where='antisway/state'),
+                                 v_max_mps=v_max_mps, g_mps2=g_mps2)
+        target = np.full(samples, math.nan)
+        for first, position in self.targets_by_sample:
+            target[first:] = position
+        return replace(series, target_position_m=target)
 
 
 @dataclass
@@ -227,7 +240,8 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
     overrides the gantry's marker rate.  ``wall_limit_s`` is a safety net for tests:
     TimeoutError if the run takes longer in wall time.  ``stop_requested()`` is asked
     between executor turns: once it is True the run winds down as at its end (the bag
-    closed) and RunInterrupted is raised.
+    closed) and RunInterrupted is raised.  A recording that fails (a full disk) ends
+    the run too, with BagError saying what the bag kept.
     """
     scenario = Scenario.load(str(scenario_path))
     period = 1.0 / scenario.plant.sensors.rate_hz
@@ -283,6 +297,8 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
             if stop_requested():
                 interrupted = True
                 break
+            if recorder is not None and recorder.failure is not None:
+                break  # the bag is closed with what was on disk: nothing more to record
             if until_settled and done and not observer.targets_pending:
                 if settled_at is None and observer.mode_at(done - 1) == Mode.SETTLED.value:
                     settled_at = done
@@ -309,6 +325,8 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
             node.destroy_node()
     if interrupted:
         raise RunInterrupted(bag_path, done)
+    if recorder is not None and recorder.failure is not None:
+        raise BagError(f'recording failed: {recorder.failure}')
     metrics = compute_metrics(series, scenario.position_tolerance_m, scenario.sway_tolerance_m)
     return InProcessRun(scenario, series, metrics, settled_at is not None, bag_path)
 
