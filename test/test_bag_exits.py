@@ -55,10 +55,10 @@ GIVE_UP_S = 60.0
 FILE_LIMIT_B = 60_000
 
 
-def limit_file_size():
-    """Run in the child: files cannot grow past FILE_LIMIT_B, writes fail with EFBIG."""
+def limit_file_size(limit_b=FILE_LIMIT_B):
+    """Run in the child: files cannot grow past ``limit_b``, writes fail with EFBIG."""
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    resource.setrlimit(resource.RLIMIT_FSIZE, (FILE_LIMIT_B, FILE_LIMIT_B))
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit_b, limit_b))
 
 
 def mcap_messages(bag_dir):
@@ -345,7 +345,9 @@ def test_a_demo_on_a_full_disk_says_so_and_exits_2_with_a_readable_bag(tmp_path,
     scenario = write_scenario(tmp_path / 'long.yaml')
     demo = processes([sys.executable, '-m', 'antisway_ros', 'demo', '--scenario',
                       str(scenario), '--output-dir', str(tmp_path / 'bags'), '--bag-name',
-                      'run', '--full'], preexec_fn=limit_file_size)
+                      'run', '--full'],
+                     # Room for a few of the recorder's flushes (one per second).
+                     preexec_fn=lambda: limit_file_size(400_000))
     status, log = demo.finish()
     assert status == 2, log
     assert 'Traceback' not in log

@@ -119,6 +119,9 @@ class RecorderNode(Node):
             self._subscriptions_by_topic[spec.name] = self.create_subscription(
                 message_class(spec), spec.name, self._make_callback(topic),
                 qos_profile(dataclasses.replace(spec.qos, depth=RECORD_QUEUE_DEPTH)), raw=True)
+        # The message definitions on disk first: a bag ended early by a failed write
+        # (a full disk) then still names its types.
+        self._bag.flush()
         self._flushed_count = 0
         # A steady clock: flushing must go on while sim time is paused.
         self._flush_timer = self.create_timer(params['flush_period_s'], self.flush,
