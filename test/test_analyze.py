@@ -38,9 +38,9 @@ from antisway_ros.bag.writer import TYPESTORE
 from antisway_ros.cli import analyze
 from antisway_ros.cli.simulate import json_ready
 from antisway_ros.core.law import Mode, STATE_FIELDS
-from antisway_ros.decisions import RECORD_FIELDS
 from antisway_ros.core.scenario import Scenario
 from antisway_ros.core.simulator import run_scenario
+from antisway_ros.decisions import RECORD_FIELDS
 from antisway_ros.nodes.controller import ControllerNode
 from antisway_ros.nodes.recorder import RECORD_QUEUE_DEPTH, RecorderNode
 from antisway_ros.nodes.ros_common import message_class, qos_profile

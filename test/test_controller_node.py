@@ -26,8 +26,8 @@ from antisway_ros import interfaces
 from antisway_ros.core.config import CONTROLLER_PARAMETERS
 from antisway_ros.core.errors import ParameterError
 from antisway_ros.core.law import AntiSwayController, Mode
-from antisway_ros.decisions import RECORD_FIELDS
 from antisway_ros.core.plant import Measurements
+from antisway_ros.decisions import RECORD_FIELDS
 from antisway_ros.nodes.controller import ControllerNode, main, NODE_PARAMETERS
 from antisway_ros.nodes.ros_common import qos_profile
 from builtin_interfaces.msg import Time

@@ -271,8 +271,9 @@ class ControllerNode(Node):
         self._command_mps = float(output.velocity_command_mps)
         self._command_pub.publish(Float64(data=self._command_mps))
         state = Float64MultiArray(data=state_record(output, sample_stamp_ns, step_ns))
-        state.layout.dim = [MultiArrayDimension(label=','.join(RECORD_FIELDS),
-                                                size=len(RECORD_FIELDS), stride=len(RECORD_FIELDS))]
+        fields = len(RECORD_FIELDS)
+        state.layout.dim = [MultiArrayDimension(label=','.join(RECORD_FIELDS), size=fields,
+                                                stride=fields)]
         self._state_pub.publish(state)
         self._publish_mode(output.mode.value)
 
