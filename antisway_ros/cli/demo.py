@@ -26,17 +26,24 @@ at the scenario's duration.  The summary uses :func:`antisway_ros.core.metrics.
 compute_metrics` on the kept series.  Unless ``--no-record`` is given the recorder node
 writes every topic into a bag under ``--output-dir`` (``bags/``), stamped with sim
 time; the summary ends with the bag's path and the ``analyze`` command for it.
+
+Ctrl-C and SIGTERM end the run between two executor turns: the gantry stops, the
+recorder takes in what is on its way and closes the bag, and ``demo`` exits with
+128 + the signal number, saying where the bag is.  More signals while it winds down
+change nothing.
 """
 
 import argparse
-from dataclasses import dataclass
+import bisect
+from dataclasses import dataclass, replace
 import importlib.util
 import json
 import math
 from pathlib import Path
+import signal
 import sys
 import time
-from typing import List, Optional
+from typing import Callable, List, Optional
 
 import numpy as np
 import rclpy
@@ -45,19 +52,21 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, Float64MultiArray, String
+from std_msgs.msg import Float64, Float64MultiArray
 
 from .. import interfaces
 from ..bag.writer import COMPRESSIONS
-from ..core.errors import AntiswayError
-from ..core.law import Mode, STATE_FIELDS
+from ..core.errors import AntiswayError, BagError
+from ..core.law import Mode
 from ..core.metrics import compute_metrics, Metrics, RunSeries
 from ..core.scenario import Scenario
+from ..decisions import Decisions, run_series_from
 from ..nodes.controller import ControllerNode
 from ..nodes.ros_common import qos_profile
 from ..nodes.sim_gantry import SimGantryNode
 
-__all__ = ['RunObserver', 'InProcessRun', 'run_in_process', 'default_scenario_path', 'main']
+__all__ = ['RunObserver', 'InProcessRun', 'RunInterrupted', 'run_in_process',
+           'default_scenario_path', 'main']
 
 SCENARIO_NAME = 'nominal_20m.yaml'
 #: Lockstep timeout, s of wall time: in one process the controller always answers, so
@@ -67,7 +76,6 @@ LOCKSTEP_TIMEOUT_S = 30.0
 #: s) until DRAIN_IDLE_SPINS in a row brought the recorder no message.
 DRAIN_SPIN_S = 0.01
 DRAIN_IDLE_SPINS = 10
-_MODES = list(Mode)
 
 
 def default_scenario_path() -> Path:
@@ -88,38 +96,29 @@ class RunObserver(Node):
     The operator and the observer of an in-process run (node ``antisway_demo``).
 
     Sends each target of the scenario so that the controller has it before stepping
-    the first sample at or after its time (the core simulator's rule), and keeps, for
-    every sample, the true state and what the controller made of it.  The controller
-    steps every complete sample once, in order (one controller-state message each).  A
-    sample that a sensor dropout of the scenario left incomplete is not stepped: it
-    holds the command and the mode last received (the stop after the controller's
-    measurement timeout comes as a bare command and mode) and has no phase point.
+    the first sample at or after its time (the core simulator's rule), and keeps the
+    true state of every sample and the controller's decision records, which say which
+    sample each decision was made on (:mod:`antisway_ros.decisions`): a sample the
+    controller did not decide on (a sensor dropout left it incomplete) holds the last
+    decision before it, as the drive does.
     """
 
     def __init__(self, scenario: Scenario, **kwargs):
         super().__init__('antisway_demo', **kwargs)
         self.period_s = 1.0 / scenario.plant.sensors.rate_hz
-        self._dropouts = scenario.plant.dropouts
         self._pending = sorted(scenario.targets)
         self.states: List[JointState] = []
         self.targets_by_sample: List[tuple] = []    # (first sample, position m)
-        # Per sample: the controller-state vector (STATE_FIELDS), None until known.
-        self._rows: List[Optional[tuple]] = []
-        self._unpaired: List[tuple] = []   # stepped outputs whose sample is not in yet
-        self._next_stepped = 0             # first sample that may still await its output
-        self._done = 0                     # leading samples whose row is known
-        self._command_mps = 0.0
-        self._mode = ''
+        self._records: List[Float64MultiArray] = []
+        self._record_stamps: List[int] = []         # sample stamp of each record, ns
+        self._record_modes: List[str] = []
+        self._state_stamps: List[int] = []          # header stamp of each true state, ns
         self._target_pub = self.create_publisher(
             Float64, interfaces.TARGET_POSITION.name, qos_profile(interfaces.TARGET_POSITION.qos))
         self.create_subscription(JointState, interfaces.TRUE_STATE.name, self._on_true_state,
                                  qos_profile(interfaces.TRUE_STATE.qos))
         self.create_subscription(Float64MultiArray, interfaces.CONTROLLER_STATE.name,
-                                 self._on_output, qos_profile(interfaces.CONTROLLER_STATE.qos))
-        self.create_subscription(Float64, interfaces.VELOCITY_COMMAND.name, self._on_command,
-                                 qos_profile(interfaces.VELOCITY_COMMAND.qos))
-        self.create_subscription(String, interfaces.CONTROLLER_MODE.name, self._on_mode,
-                                 qos_profile(interfaces.CONTROLLER_MODE.qos))
+                                 self._on_record, qos_profile(interfaces.CONTROLLER_STATE.qos))
         self._send_targets_due(0)
 
     @property
@@ -129,13 +128,15 @@ class RunObserver(Node):
 
     @property
     def samples_done(self) -> int:
-        """Return the number of leading samples whose true state and output are known."""
-        return self._done
+        """
+        Return the number of leading samples whose true state and decision are known.
 
-    def stepped(self, sample: int) -> bool:
-        """Return True if the controller steps ``sample`` (no dropout withheld a reading)."""
-        t = sample * self.period_s
-        return not any(dropout.covers(t) for dropout in self._dropouts)
+        Decisions come in the order of their samples, so every sample stamped at or
+        before the newest decision's sample has all it will get.
+        """
+        if not self._record_stamps:
+            return 0
+        return bisect.bisect_right(self._state_stamps, self._record_stamps[-1])
 
     def _send_targets_due(self, sample: int) -> None:
         t = sample * self.period_s
@@ -145,71 +146,41 @@ class RunObserver(Node):
             self._target_pub.publish(Float64(data=float(position)))
 
     def _on_true_state(self, msg: JointState) -> None:
-        sample = len(self.states)
         self.states.append(msg)
-        self._rows.append(None)
-        if sample and not self.stepped(sample - 1):
-            # The previous sample got no step: it held what the controller last sent.
-            row = [math.nan] * len(STATE_FIELDS)
-            row[STATE_FIELDS.index('mode_code')] = _MODES.index(Mode(self._mode)) \
-                if self._mode else math.nan
-            row[STATE_FIELDS.index('velocity_command_mps')] = self._command_mps
-            self._rows[sample - 1] = tuple(row)
-        self._pair_outputs()
+        self._state_stamps.append(msg.header.stamp.sec * 1_000_000_000
+                                  + msg.header.stamp.nanosec)
         # Sample k is out and the controller is stepping it: a target due at sample
         # k + 1 sent now is taken before that sample is stepped.
         self._send_targets_due(len(self.states))
 
-    def _on_output(self, msg: Float64MultiArray) -> None:
-        output = tuple(msg.data)
-        self._command_mps = output[STATE_FIELDS.index('velocity_command_mps')]
-        self._mode = _MODES[int(output[STATE_FIELDS.index('mode_code')])].value
-        self._unpaired.append(output)
-        self._pair_outputs()
-
-    def _on_command(self, msg: Float64) -> None:
-        self._command_mps = msg.data
-
-    def _on_mode(self, msg: String) -> None:
-        self._mode = msg.data
-
-    def _pair_outputs(self) -> None:
-        while self._unpaired:
-            while (self._next_stepped < len(self.states)
-                   and not self.stepped(self._next_stepped)):
-                self._next_stepped += 1
-            if self._next_stepped == len(self.states):
-                return  # the output of a sample whose true state is still on its way
-            self._rows[self._next_stepped] = self._unpaired.pop(0)
-            self._next_stepped += 1
-        while self._done < len(self._rows) and self._rows[self._done] is not None:
-            self._done += 1
+    def _on_record(self, msg: Float64MultiArray) -> None:
+        decision = Decisions.from_messages([msg], where='antisway/state')
+        self._records.append(msg)
+        self._record_stamps.append(int(decision.stamp_ns[0]))
+        self._record_modes.append(str(decision.modes[0]))
 
     def mode_at(self, sample: int) -> str:
-        """Return the controller's mode after ``sample`` ('' before its first message)."""
-        code = self._rows[sample][STATE_FIELDS.index('mode_code')]
-        return _MODES[int(code)].value if math.isfinite(code) else ''
+        """Return the controller's mode after ``sample`` ('' before its first decision)."""
+        # The last decision made on this sample or before: stamped before the next one.
+        if sample + 1 < len(self._state_stamps):
+            held = bisect.bisect_left(self._record_stamps, self._state_stamps[sample + 1]) - 1
+        else:
+            held = len(self._record_stamps) - 1
+        return self._record_modes[held] if held >= 0 else ''
 
     def series(self, samples: int, g_mps2: float, v_max_mps: float) -> RunSeries:
-        """Return the first ``samples`` samples as a RunSeries (true state + law output)."""
-        states, outputs = self.states[:samples], np.array(self._rows[:samples], dtype=float)
-        field = {name: outputs[:, i] for i, name in enumerate(STATE_FIELDS)}
+        """
+        Return the first ``samples`` samples as a RunSeries (true state + decisions).
+
+        The target is the one sent, from its sample on, as the core simulator has it.
+        """
+        series = run_series_from(self.states[:samples],
+                                 Decisions.from_messages(self._records, where='antisway/state'),
+                                 v_max_mps=v_max_mps, g_mps2=g_mps2)
         target = np.full(samples, math.nan)
         for first, position in self.targets_by_sample:
             target[first:] = position
-        return RunSeries(
-            t=np.array([s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 for s in states]),
-            trolley_position_m=np.array([s.position[0] for s in states]),
-            trolley_velocity_mps=np.array([s.velocity[0] for s in states]),
-            sway_angle_rad=np.array([s.position[2] for s in states]),
-            sway_rate_radps=np.array([s.velocity[2] for s in states]),
-            cable_length_m=np.array([s.position[1] for s in states]),
-            cable_rate_mps=np.array([s.velocity[1] for s in states]),
-            command_mps=field['velocity_command_mps'],
-            mode=np.array([self.mode_at(k) for k in range(samples)]),
-            target_position_m=target, g_mps2=g_mps2, v_max_mps=v_max_mps,
-            psi=field['psi'], phi=field['phi'], switch_line_phi=field['switch_line_phi'],
-            braking_point_m=field['braking_point_m'])
+        return replace(series, target_position_m=target)
 
 
 @dataclass
@@ -221,6 +192,15 @@ class InProcessRun:
     metrics: Metrics
     settled: bool
     bag_path: Optional[Path] = None
+
+
+class RunInterrupted(Exception):
+    """A run ended early on request; its bag (if recorded) is closed."""
+
+    def __init__(self, bag_path: Optional[Path], samples: int):
+        super().__init__(f'run interrupted after {samples} samples')
+        self.bag_path = bag_path
+        self.samples = samples
 
 
 def recorder_available() -> bool:
@@ -243,7 +223,8 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
                    bag_name: str = '', compression: str = 'none',
                    marker_every: Optional[int] = None,
                    lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S,
-                   wall_limit_s: Optional[float] = None) -> InProcessRun:
+                   wall_limit_s: Optional[float] = None,
+                   stop_requested: Callable[[], bool] = lambda: False) -> InProcessRun:
     """
     Run a scenario with the controller and sim_gantry nodes in one executor.
 
@@ -257,7 +238,10 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
     the recorder takes in everything still on its way, so the bag holds the samples of
     the returned series (in a full-duration run possibly one more).  ``marker_every``
     overrides the gantry's marker rate.  ``wall_limit_s`` is a safety net for tests:
-    TimeoutError if the run takes longer in wall time.
+    TimeoutError if the run takes longer in wall time.  ``stop_requested()`` is asked
+    between executor turns: once it is True the run winds down as at its end (the bag
+    closed) and RunInterrupted is raised.  A recording that fails (a full disk) ends
+    the run too, with BagError saying what the bag kept.
     """
     scenario = Scenario.load(str(scenario_path))
     period = 1.0 / scenario.plant.sensors.rate_hz
@@ -266,6 +250,7 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
     sim_time = Parameter('use_sim_time', value=True)
     deadline = math.inf if wall_limit_s is None else time.monotonic() + wall_limit_s
     nodes = []
+    interrupted = False
     try:
         controller = ControllerNode(context=context, parameter_overrides=[sim_time] + [
             Parameter(k, value=v) for k, v in scenario.controller.as_dict().items()])
@@ -288,6 +273,8 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
         # A target due at t = 0 must be in before the first sample is stepped.
         first = observer.targets_by_sample[-1][1] if observer.targets_by_sample else None
         while first is not None and controller.target_position_m != first:
+            if stop_requested():
+                raise RunInterrupted(recorder.bag_path if recorder else None, 0)
             if time.monotonic() > deadline:
                 raise TimeoutError('the controller did not take the first target')
             executor.spin_once(timeout_sec=0.1)
@@ -307,6 +294,11 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
             done = observer.samples_done
             if done >= samples:
                 break
+            if stop_requested():
+                interrupted = True
+                break
+            if recorder is not None and recorder.failure is not None:
+                break  # the bag is closed with what was on disk: nothing more to record
             if until_settled and done and not observer.targets_pending:
                 if settled_at is None and observer.mode_at(done - 1) == Mode.SETTLED.value:
                     settled_at = done
@@ -323,12 +315,18 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
         if recorder is not None:
             _drain(executor, [recorder])
         done = observer.samples_done if until_settled else min(observer.samples_done, samples)
-        series = observer.series(done, scenario.plant.g_mps2, scenario.controller.v_max_mps)
         bag_path = recorder.bag_path if recorder is not None else None
+        if not interrupted:
+            series = observer.series(done, scenario.plant.g_mps2,
+                                     scenario.controller.v_max_mps)
     finally:
         executor.shutdown()
         for node in reversed(nodes):
             node.destroy_node()
+    if interrupted:
+        raise RunInterrupted(bag_path, done)
+    if recorder is not None and recorder.failure is not None:
+        raise BagError(f'recording failed: {recorder.failure}')
     metrics = compute_metrics(series, scenario.position_tolerance_m, scenario.sway_tolerance_m)
     return InProcessRun(scenario, series, metrics, settled_at is not None, bag_path)
 
@@ -433,22 +431,35 @@ def main(args=None) -> int:
                         'settled')
     options, ros_args = parser.parse_known_args(sys.argv[1:] if args is None else args)
     scenario_path = options.scenario or default_scenario_path()
+    # A stop signal is only noted, and the run loop winds down at its next turn: raised
+    # as an exception it could land inside a bag write or the bag's closing.
+    signals: List[int] = []
+    previous = {signum: signal.signal(signum, lambda signum, _: signals.append(signum))
+                for signum in (signal.SIGINT, signal.SIGTERM)}
     context = Context()
-    rclpy.init(args=['demo'] + ros_args, context=context)
     try:
+        rclpy.init(args=['demo'] + ros_args, context=context)
         run = run_in_process(scenario_path, context=context, until_settled=not options.full,
                              hold_s=options.hold, record=options.record,
                              output_dir=options.output_dir, bag_name=options.bag_name,
                              compression=options.compression,
-                             marker_every=options.marker_every)
+                             marker_every=options.marker_every,
+                             stop_requested=lambda: bool(signals))
     except AntiswayError as err:
         print(f'error: {err}', file=sys.stderr)
         return 2
+    except RunInterrupted as stopped:
+        name = signal.Signals(signals[0]).name
+        where = f'; bag {stopped.bag_path} closed' if stopped.bag_path else ''
+        print(f'interrupted by {name} after {stopped.samples} samples{where}', file=sys.stderr)
+        return 128 + signals[0]
     except (KeyboardInterrupt, ExternalShutdownException):
         print('interrupted', file=sys.stderr)
         return 130
     finally:
         context.try_shutdown()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     if options.json:
         print(json.dumps(json_report(run, scenario_path), indent=2))
         if run.bag_path is not None:
