@@ -24,8 +24,8 @@ from dataclasses import dataclass
 __all__ = ['QosSpec', 'TopicSpec', 'SENSOR_QOS', 'COMMAND_QOS', 'LATCHED_QOS', 'STATE_QOS',
            'SWAY_ANGLE', 'TROLLEY_VELOCITY', 'TROLLEY_POSITION', 'CABLE_LENGTH',
            'VELOCITY_COMMAND', 'TARGET_POSITION', 'CONTROLLER_STATE', 'CONTROLLER_MODE',
-           'DIAGNOSTICS', 'TRUE_STATE', 'MARKERS', 'CLOCK', 'MEASUREMENT_TOPICS',
-           'RECORDED_TOPICS']
+           'DIAGNOSTICS', 'TRUE_STATE', 'MARKERS', 'CLOCK', 'JOINT_STATES',
+           'JOINT_GROUP_VELOCITY_COMMAND', 'MEASUREMENT_TOPICS', 'RECORDED_TOPICS']
 
 
 @dataclass(frozen=True)
@@ -84,6 +84,19 @@ DIAGNOSTICS = TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
                         'controller status: OK / WARN / ERROR with key values', STATE_QOS)
 CLOCK = TopicSpec('/clock', 'rosgraph_msgs/msg/Clock', 's (sim time)',
                   QosSpec(reliable=True, transient_local=False, depth=1))
+# The ros2_control convention, the alternative to the four sensor topics and the Float64
+# command: joint_state_broadcaster publishes ``joint_states`` (reliable, as it does, so
+# that best-effort and reliable subscribers both connect), a JointGroupVelocityController
+# named ``velocity_controller`` takes ``velocity_controller/commands``.  Both names are
+# defaults of node parameters.
+JOINT_STATES = TopicSpec('joint_states', 'sensor_msgs/msg/JointState',
+                         'measured: trolley joint (m, m/s), hoist joint (cable length m, '
+                         'rate m/s), sway joint (rad, rad/s; NaN = not measured), header '
+                         'stamp = instant of the sample', STATE_QOS)
+JOINT_GROUP_VELOCITY_COMMAND = TopicSpec(
+    'velocity_controller/commands', 'std_msgs/msg/Float64MultiArray',
+    'm/s, one velocity per joint of the controller; the trolley at its joint index',
+    COMMAND_QOS)
 
 #: The four sensors of the paper's Fig. 3, in the order the controller documents them.
 MEASUREMENT_TOPICS = (SWAY_ANGLE, TROLLEY_VELOCITY, TROLLEY_POSITION, CABLE_LENGTH)

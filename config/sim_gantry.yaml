@@ -105,3 +105,34 @@ sim_gantry:
     # Publish the markers every n-th sample.
     # allowed: [1, 10000]; read-only at run time
     marker_every: 5
+    # Sensor readings as the four std_msgs/Float64 gantry/* topics, or as one
+    # sensor_msgs/JointState per sample on joint_state_topic (ros2_control
+    # joint_state_broadcaster convention).
+    # allowed: one of 'topics', 'joint_state'; read-only at run time
+    output: 'topics'
+    # output joint_state: topic of the JointState readings.
+    # allowed: any text; read-only at run time
+    joint_state_topic: 'joint_states'
+    # output joint_state: joint of the trolley (position m, velocity m/s).
+    # allowed: any text; read-only at run time
+    trolley_joint: 'trolley'
+    # output joint_state: joint of the hoist (position = cable length m, velocity =
+    # its rate m/s).
+    # allowed: any text; read-only at run time
+    hoist_joint: 'hoist'
+    # output joint_state: joint of the sway (position = angle rad, velocity = rate
+    # rad/s, NaN: not measured).
+    # allowed: any text; read-only at run time
+    sway_joint: 'sway'
+    # Velocity command as std_msgs/Float64 on gantry/velocity_command, or as
+    # std_msgs/Float64MultiArray on command_topic (ros2_control
+    # JointGroupVelocityController) with the trolley at trolley_joint_index.
+    # allowed: one of 'float64', 'joint_group_velocity'; read-only at run time
+    input: 'float64'
+    # input joint_group_velocity: topic of the Float64MultiArray commands.
+    # allowed: any text; read-only at run time
+    command_topic: 'velocity_controller/commands'
+    # input joint_group_velocity: index of the trolley joint in the command array
+    # (its place in the controller's joints list).
+    # allowed: [0, 1000]; read-only at run time
+    trolley_joint_index: 0

@@ -35,7 +35,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Float64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 import yaml
 
@@ -51,16 +51,31 @@ def stamp_s(msg_stamp):
 
 
 class Drive(Node):
-    """A scripted controller: answers sample k with ``commands[k]`` (nothing past the end)."""
+    """
+    A scripted controller: answers sample k with ``commands[k]`` (nothing past the end).
 
-    def __init__(self, context, commands=()):
+    ``command_topic`` set: it sends each command as a Float64MultiArray, the command
+    itself (a float) or an array (a list), as a ros2_control controller would.
+    ``joint_state_topic`` set: it also listens to the JointState readings there.
+    """
+
+    def __init__(self, context, commands=(), command_topic=None, joint_state_topic=None):
         super().__init__('scripted_drive', context=context)
         self.commands = list(commands)
-        self.states, self.markers, self.clock = [], [], []
+        self.states, self.markers, self.clock, self.joint_states = [], [], [], []
         self.readings = [[] for _ in interfaces.MEASUREMENT_TOPICS]
-        self.command_pub = self.create_publisher(
-            Float64, interfaces.VELOCITY_COMMAND.name,
-            qos_profile(interfaces.VELOCITY_COMMAND.qos))
+        if command_topic is None:
+            self.command_pub = self.create_publisher(
+                Float64, interfaces.VELOCITY_COMMAND.name,
+                qos_profile(interfaces.VELOCITY_COMMAND.qos))
+        else:
+            self.command_pub = self.create_publisher(
+                Float64MultiArray, command_topic,
+                qos_profile(interfaces.JOINT_GROUP_VELOCITY_COMMAND.qos))
+        if joint_state_topic is not None:
+            # Best effort, as a sensor reader: it connects to any publisher.
+            self.create_subscription(JointState, joint_state_topic, self.joint_states.append,
+                                     qos_profile(interfaces.SENSOR_QOS))
         for topic, store in zip(interfaces.MEASUREMENT_TOPICS, self.readings):
             self.create_subscription(Float64, topic.name, lambda m, s=store: s.append(m.data),
                                      qos_profile(topic.qos))
@@ -76,7 +91,12 @@ class Drive(Node):
         k = len(self.states)
         self.states.append(msg)
         if k < len(self.commands):
-            self.command_pub.publish(Float64(data=float(self.commands[k])))
+            command = self.commands[k]
+            if self.command_pub.msg_type is Float64:
+                self.command_pub.publish(Float64(data=float(command)))
+            else:
+                data = command if isinstance(command, list) else [float(command)]
+                self.command_pub.publish(Float64MultiArray(data=data))
 
 
 @pytest.fixture
@@ -84,12 +104,12 @@ def rig():
     """Return build(commands, params) -> (sim node, drive, spin_until)."""
     contexts, nodes = [], []
 
-    def build(commands, params):
+    def build(commands, params, **drive_topics):
         ctx = Context()
         rclpy.init(context=ctx)
         contexts.append(ctx)
         executor = SingleThreadedExecutor(context=ctx)
-        drive = Drive(ctx, commands)
+        drive = Drive(ctx, commands, **drive_topics)
         sim = SimGantryNode(context=ctx, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
         nodes.extend([sim, drive])
@@ -269,3 +289,99 @@ def test_invalid_parameters_raise_naming_the_problem(params, error, named):
                 Parameter(k, value=v) for k, v in params.items()])
     finally:
         ctx.try_shutdown()
+
+
+ROS2_CONTROL = {'output': 'joint_state', 'joint_state_topic': 'crane/joint_states',
+                'trolley_joint': 'bridge_x', 'hoist_joint': 'winch', 'sway_joint': 'rope_swing',
+                'input': 'joint_group_velocity', 'command_topic': 'crane_velocity/commands',
+                'trolley_joint_index': 1}
+ROS2_CONTROL_TOPICS = {'command_topic': 'crane_velocity/commands',
+                       'joint_state_topic': 'crane/joint_states'}
+
+
+def test_joint_state_out_and_joint_group_command_in_follow_the_core_plant(rig):
+    # The trolley is joint 1 of the command array; the values beside it are decoys
+    # a wrong index would drive with.
+    velocities = [0.4, 0.8, 0.8, -0.2, 0.0, 0.5]
+    commands = [[-0.7, c, 0.9] for c in velocities]
+    params = {'sensors.rate_hz': 50.0, 'cable_length_m': 7.0, 'sway_angle_rad': 0.05,
+              **QUIET, **LOCKSTEP, **ROS2_CONTROL}
+    sim, drive, spin_until = rig(commands, params, **ROS2_CONTROL_TOPICS)
+    n = len(commands) + 1
+    assert spin_until(lambda: len(drive.joint_states) == n and len(drive.states) == n)
+    spin_until.drain()
+    assert len(drive.joint_states) == n == sim.samples_published
+    # No reading on the four Float64 topics in this wiring.
+    assert all(r == [] for r in drive.readings)
+    # The core plant, built independently and stepped with the trolley's commands.
+    plant = GantryPlant(PlantConfig(cable_length_m=7.0, sway_angle_rad=0.05,
+                                    sensors=SensorModel(rate_hz=50.0)))
+    for k, msg in enumerate(drive.joint_states):
+        assert list(msg.name) == ['bridge_x', 'winch', 'rope_swing']
+        assert stamp_s(msg.header.stamp) == pytest.approx(0.02 * k, abs=1e-9)
+        assert msg.header.stamp == drive.states[k].header.stamp
+        s = plant.state
+        assert list(msg.position) == pytest.approx(
+            [s.trolley_position_m, s.cable_length_m, s.sway_angle_rad], abs=1e-12)
+        assert list(msg.velocity[:2]) == pytest.approx(
+            [s.trolley_velocity_mps, s.cable_rate_mps], abs=1e-12)
+        assert math.isnan(msg.velocity[2])  # no sway-rate sensor
+        if k < len(velocities):
+            plant.advance(velocities[k], 0.02)
+    assert drive.joint_states[-1].position[0] > 0.005  # it moved forward (decoys: -0.7, 0.9)
+
+
+def test_joint_group_command_moves_an_ideal_drive_by_the_indexed_velocity(rig):
+    velocities = [0.3, -0.6, 0.1]
+    commands = [[c, 2.0] for c in velocities]
+    params = {'sensors.rate_hz': 50.0, **QUIET, **IDEAL_DRIVE, **LOCKSTEP,
+              'input': 'joint_group_velocity', 'trolley_joint_index': 0}
+    sim, drive, spin_until = rig(commands, params,
+                                 command_topic=interfaces.JOINT_GROUP_VELOCITY_COMMAND.name)
+    assert spin_until(lambda: len(drive.states) == len(commands) + 1)
+    x = [st.position[0] for st in drive.states]
+    for k, c in enumerate(velocities):
+        assert x[k + 1] - x[k] == pytest.approx(c * 0.02, abs=1e-12)
+
+
+def test_command_array_too_short_for_the_index_is_ignored_and_the_drive_holds(rig):
+    commands = [[0.0, 0.0, 0.5], [0.0, 0.25], [], [0.0, 0.0, -0.5]]
+    params = {'sensors.rate_hz': 50.0, **QUIET, **IDEAL_DRIVE, **LOCKSTEP,
+              'input': 'joint_group_velocity', 'trolley_joint_index': 2}
+    sim, drive, spin_until = rig(commands, params,
+                                 command_topic=interfaces.JOINT_GROUP_VELOCITY_COMMAND.name)
+    assert spin_until(lambda: len(drive.states) == len(commands) + 1)
+    v = [st.velocity[0] for st in drive.states]
+    assert v[1:] == pytest.approx([0.5, 0.5, 0.5, -0.5], abs=1e-12)
+    assert sim.plant.rejected_commands == 2
+
+
+def test_joint_state_leaves_out_a_joint_in_a_dropout(rig, tmp_path):
+    path = tmp_path / 'dropout.yaml'
+    path.write_text(yaml.safe_dump({
+        'duration_s': 1.0, 'targets': [{'time_s': 0.0, 'position_m': 1.0}],
+        'plant': {'sensors': {'rate_hz': 20.0, 'angle_noise_rad': 0.0},
+                  'dropouts': [{'start_s': 0.1, 'duration_s': 0.1}]}}))
+    sim, drive, spin_until = rig([0.0] * 6, {'scenario': str(path), **LOCKSTEP,
+                                             'output': 'joint_state'},
+                                 joint_state_topic=interfaces.JOINT_STATES.name)
+    assert spin_until(lambda: len(drive.joint_states) == 7)
+    names = [list(m.name) for m in drive.joint_states]
+    # Samples 2 and 3 (t = 0.10 and 0.15 s) have no angle reading: no sway joint.
+    assert names == [['trolley', 'hoist', 'sway']] * 2 + [['trolley', 'hoist']] * 2 \
+        + [['trolley', 'hoist', 'sway']] * 3
+    assert all(len(m.position) == len(m.velocity) == len(m.name) for m in drive.joint_states)
+
+
+@pytest.mark.parametrize('params, named', [
+    ({'output': 'ros2_control'}, 'output'),
+    ({'input': 'Float64MultiArray'}, 'input'),
+    ({'input': 'joint_group_velocity', 'trolley_joint_index': -1}, 'trolley_joint_index'),
+    ({'input': 'joint_group_velocity', 'command_topic': ''}, 'command_topic'),
+    ({'input': 'joint_group_velocity', 'command_topic': 'bad topic!'}, 'command_topic'),
+    ({'output': 'joint_state', 'hoist_joint': 'trolley'}, 'three different joints'),
+    ({'output': 'joint_state', 'sway_joint': ' '}, 'sway_joint'),
+    ({'output': 'joint_state', 'joint_state_topic': '2joints'}, 'joint_state_topic'),
+])
+def test_invalid_wiring_parameters_raise_naming_the_problem(params, named):
+    test_invalid_parameters_raise_naming_the_problem(params, ParameterError, named)

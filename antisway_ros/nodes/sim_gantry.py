@@ -15,10 +15,34 @@
 The simulated gantry node: ``ros2 run antisway_ros sim_gantry``.
 
 A thin adapter around :class:`antisway_ros.core.plant.GantryPlant`: each sample it
-publishes the four sensor readings, the true state and (every ``marker_every`` samples)
+publishes the sensor readings, the true state and (every ``marker_every`` samples)
 RViz markers, and it holds the last velocity command between samples.  During a
 sensor dropout of the scenario (``plant: dropouts``) the angle topic is silent: the
 plant's NaN reading is not published.
+
+Two wirings
+-----------
+* ``output: topics`` (default): the four ``std_msgs/Float64`` topics ``gantry/*``.
+  ``output: joint_state``: one ``sensor_msgs/JointState`` per sample on
+  ``joint_state_topic`` (``joint_states``, as ros2_control's joint_state_broadcaster),
+  header stamp = the instant of the sample, joints ``trolley_joint`` (position m,
+  velocity m/s), ``hoist_joint`` (cable length m, cable rate m/s) and ``sway_joint``
+  (angle rad, rate rad/s).  The positions and the trolley velocity are the sensor
+  readings (noise, bias, scale error, dropouts); the cable rate is the hoist's own
+  (the plant has no noise model for it), and the sway rate is NaN, not measured: the
+  plant's in-step sensors have no sway-rate sensor.  A reading in a dropout is NaN;
+  a joint with no reading at all is left out of the message.
+* ``input: float64`` (default): ``std_msgs/Float64`` on ``gantry/velocity_command``.
+  ``input: joint_group_velocity``: ``std_msgs/Float64MultiArray`` on
+  ``command_topic`` (``velocity_controller/commands``, as a ros2_control
+  JointGroupVelocityController), the trolley's velocity at ``trolley_joint_index``.
+  An array too short for that index is ignored with a warning, like a non-finite
+  command: the drive holds.
+
+Every sensor reads at ``sensors.rate_hz`` from t = 0 without latency; a scenario whose
+sensors have rates, phases or latencies of their own (``sensors.<measurement>``
+sections) runs here with those ignored, and the node says so at start-up (the core
+simulator, :func:`antisway_ros.core.simulator.run_scenario`, models them).
 
 Timing modes
 ------------
@@ -66,16 +90,18 @@ from typing import Optional
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Float64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
 from .ros_common import (declare_parameter_table, MEASUREMENT_FIELDS, qos_profile, run_node,
                          usage_text)
 from .. import interfaces
 from ..core.drive import DriveModel
+from ..core.errors import ParameterError
 from ..core.params import ParamSpec
 from ..core.plant import GantryPlant, PlantConfig, SensorModel
 from ..core.scenario import DRIVE_PARAMETERS, PLANT_PARAMETERS, Scenario, SENSOR_PARAMETERS
@@ -121,14 +147,61 @@ PARAMETERS = (
               'lockstep', '', 0.0, 1000.0, low_open=True, runtime=False),
     ParamSpec('marker_every', 5, 'Publish the markers every n-th sample', '', 1, 10000,
               runtime=False),
+    ParamSpec('output', 'topics', 'Sensor readings as the four std_msgs/Float64 gantry/* '
+              'topics, or as one sensor_msgs/JointState per sample on joint_state_topic '
+              '(ros2_control joint_state_broadcaster convention)',
+              choices=('topics', 'joint_state'), runtime=False),
+    ParamSpec('joint_state_topic', interfaces.JOINT_STATES.name, 'output joint_state: topic '
+              'of the JointState readings', runtime=False),
+    ParamSpec('trolley_joint', 'trolley', 'output joint_state: joint of the trolley '
+              '(position m, velocity m/s)', runtime=False),
+    ParamSpec('hoist_joint', 'hoist', 'output joint_state: joint of the hoist (position = '
+              'cable length m, velocity = its rate m/s)', runtime=False),
+    ParamSpec('sway_joint', 'sway', 'output joint_state: joint of the sway (position = angle '
+              'rad, velocity = rate rad/s, NaN: not measured)', runtime=False),
+    ParamSpec('input', 'float64', 'Velocity command as std_msgs/Float64 on '
+              f'{interfaces.VELOCITY_COMMAND.name}, or as std_msgs/Float64MultiArray on '
+              'command_topic (ros2_control JointGroupVelocityController) with the trolley at '
+              'trolley_joint_index', choices=('float64', 'joint_group_velocity'),
+              runtime=False),
+    ParamSpec('command_topic', interfaces.JOINT_GROUP_VELOCITY_COMMAND.name,
+              'input joint_group_velocity: topic of the Float64MultiArray commands',
+              runtime=False),
+    ParamSpec('trolley_joint_index', 0, 'input joint_group_velocity: index of the trolley '
+              "joint in the command array (its place in the controller's joints list)", '',
+              0, 1000, runtime=False),
 )
 
 USAGE = usage_text(
     'sim_gantry', 'Simulated gantry crane (node sim_gantry): nonlinear pendulum, drive, '
-    'hoisting and sensors of antisway_ros.core.plant.', PARAMETERS,
-    subscribes=(interfaces.VELOCITY_COMMAND,),
-    publishes=interfaces.MEASUREMENT_TOPICS + (interfaces.TRUE_STATE, interfaces.MARKERS,
-                                               interfaces.CLOCK))
+    'hoisting and sensors of antisway_ros.core.plant. Subscribes to one command topic '
+    '(input) and publishes the four sensor topics or joint_states (output).', PARAMETERS,
+    subscribes=(interfaces.VELOCITY_COMMAND, interfaces.JOINT_GROUP_VELOCITY_COMMAND),
+    publishes=interfaces.MEASUREMENT_TOPICS + (interfaces.JOINT_STATES, interfaces.TRUE_STATE,
+                                               interfaces.MARKERS, interfaces.CLOCK))
+
+_JOINT_PARAMETERS = ('trolley_joint', 'hoist_joint', 'sway_joint')
+
+
+def check_wiring(values: dict) -> None:
+    """
+    Check the topic and joint-name parameters of the chosen wiring.
+
+    Raises ParameterError naming the parameter: an empty topic or joint name, or two
+    joints with one name (a JointState reader could not tell them apart).
+    """
+    if values['output'] == 'joint_state':
+        for name in ('joint_state_topic',) + _JOINT_PARAMETERS:
+            if not values[name].strip():
+                raise ParameterError(f'sim_gantry: parameter {name} must not be empty')
+        joints = [values[name] for name in _JOINT_PARAMETERS]
+        if len(set(joints)) < len(joints):
+            raise ParameterError(
+                'sim_gantry: parameters ' + ', '.join(
+                    f'{n} = {values[n]!r}' for n in _JOINT_PARAMETERS)
+                + ' must name three different joints')
+    if values['input'] == 'joint_group_velocity' and not values['command_topic'].strip():
+        raise ParameterError('sim_gantry: parameter command_topic must not be empty')
 
 
 def plant_from_parameters(values: dict) -> tuple:
@@ -165,7 +238,13 @@ class SimGantryNode(Node):
     def __init__(self, **kwargs):
         super().__init__('sim_gantry', **kwargs)
         values = declare_parameter_table(self, PARAMETERS)
+        check_wiring(values)
         config, seed = plant_from_parameters(values)
+        if not config.sensors.in_step:
+            self.get_logger().warning(
+                'the scenario gives sensors rates, phases or latencies of their own; this '
+                f'node reads every sensor at {config.sensors.rate_hz:g} Hz from t = 0 '
+                'without latency (the core simulator models them)')
         self._plant = GantryPlant(config, seed)
         self._period_s = 1.0 / config.sensors.rate_hz
         self._sim_clock = values['use_sim_clock']
@@ -178,9 +257,19 @@ class SimGantryNode(Node):
         self._awaiting = False  # lockstep: a complete sample is out, its command not yet in
         self._timeout_s = values['lockstep_timeout_s']
 
-        self._measurement_pubs = [
-            self.create_publisher(Float64, topic.name, qos_profile(topic.qos))
-            for topic in interfaces.MEASUREMENT_TOPICS]
+        self._joint_names = None
+        self._measurement_pubs = []
+        if values['output'] == 'joint_state':
+            self._joint_names = [values[name] for name in _JOINT_PARAMETERS]
+            self._joint_state_pub = self._create(
+                'joint_state_topic', values, self.create_publisher, JointState,
+                qos_profile(interfaces.JOINT_STATES.qos))
+            self._sensor_pubs = [self._joint_state_pub]
+        else:
+            self._measurement_pubs = [
+                self.create_publisher(Float64, topic.name, qos_profile(topic.qos))
+                for topic in interfaces.MEASUREMENT_TOPICS]
+            self._sensor_pubs = self._measurement_pubs
         self._true_state_pub = self.create_publisher(
             JointState, interfaces.TRUE_STATE.name, qos_profile(interfaces.TRUE_STATE.qos))
         self._markers_pub = self.create_publisher(
@@ -188,9 +277,15 @@ class SimGantryNode(Node):
         self._clock_pub = (self.create_publisher(ClockMsg, interfaces.CLOCK.name,
                                                  qos_profile(interfaces.CLOCK.qos))
                            if self._sim_clock else None)
-        self._command_sub = self.create_subscription(
-            Float64, interfaces.VELOCITY_COMMAND.name, self._on_command,
-            qos_profile(interfaces.VELOCITY_COMMAND.qos))
+        self._trolley_index = values['trolley_joint_index']
+        if values['input'] == 'joint_group_velocity':
+            self._command_sub = self._create(
+                'command_topic', values, self.create_subscription, Float64MultiArray,
+                self._on_group_command, qos_profile(interfaces.JOINT_GROUP_VELOCITY_COMMAND.qos))
+        else:
+            self._command_sub = self.create_subscription(
+                Float64, interfaces.VELOCITY_COMMAND.name, self._on_command,
+                qos_profile(interfaces.VELOCITY_COMMAND.qos))
 
         wall = self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._created = wall.now()
@@ -204,6 +299,14 @@ class SimGantryNode(Node):
             wall_period = self._period_s / (values['real_time_factor'] if self._sim_clock
                                             else 1.0)
             self._tick_timer = self.create_timer(wall_period, self._on_tick, clock=wall)
+
+    def _create(self, parameter: str, values: dict, create, msg_type, *args):
+        """Create a publisher or subscription on the topic a parameter names."""
+        try:
+            return create(msg_type, values[parameter], *args)
+        except (InvalidTopicNameException, ValueError) as err:
+            raise ParameterError(f'sim_gantry: parameter {parameter} = {values[parameter]!r} '
+                                 f'is not a valid topic name: {err}') from None
 
     # -- read-only views (for tests and the demo) ---------------------------------------
     @property
@@ -227,15 +330,31 @@ class SimGantryNode(Node):
         return self._period_s
 
     # -- stepping ----------------------------------------------------------------------
-    def _on_command(self, msg: Float64) -> None:
-        self._commands += 1
-        if not math.isfinite(msg.data):
-            self._ignored_commands += 1
+    def _on_group_command(self, msg: Float64MultiArray) -> None:
+        if len(msg.data) <= self._trolley_index:
             self.get_logger().warning(
-                f'non-finite velocity command {msg.data!r} ignored; the drive holds '
-                f'{self._plant.state.command_mps:g} m/s ({self._ignored_commands} so far)',
+                f'velocity command array of {len(msg.data)} value(s) has no trolley_joint_index '
+                f'{self._trolley_index}; ignored, the drive holds '
+                f'{self._plant.state.command_mps:g} m/s',
                 throttle_duration_sec=_WARN_PERIOD_S)
-        self._pending = msg.data
+            # As a non-finite command: it answers the sample, and the plant counts it.
+            self._take_command(math.nan, quiet=True)
+        else:
+            self._take_command(float(msg.data[self._trolley_index]))
+
+    def _on_command(self, msg: Float64) -> None:
+        self._take_command(msg.data)
+
+    def _take_command(self, velocity_mps: float, quiet: bool = False) -> None:
+        self._commands += 1
+        if not math.isfinite(velocity_mps):
+            self._ignored_commands += 1
+            if not quiet:
+                self.get_logger().warning(
+                    f'non-finite velocity command {velocity_mps!r} ignored; the drive holds '
+                    f'{self._plant.state.command_mps:g} m/s ({self._ignored_commands} so far)',
+                    throttle_duration_sec=_WARN_PERIOD_S)
+        self._pending = velocity_mps
         if self._awaiting:
             self._advance_and_publish()
 
@@ -245,7 +364,7 @@ class SimGantryNode(Node):
         # sample waits for a matched controller, at most lockstep_timeout_s.
         controller_matched = (self._command_sub.get_publisher_count() > 0 and all(
             pub.get_subscription_count() > 0
-            for pub in self._measurement_pubs + [self._clock_pub]))
+            for pub in self._sensor_pubs + [self._clock_pub]))
         waited_s = (self._wall.now() - self._created).nanoseconds * 1e-9
         if not controller_matched and waited_s < self._timeout_s:
             return
@@ -292,13 +411,14 @@ class SimGantryNode(Node):
         else:
             stamp = self.get_clock().now().to_msg()
         reading = self._plant.measure()
-        complete = True
-        for pub, field in zip(self._measurement_pubs, MEASUREMENT_FIELDS):
-            value = float(getattr(reading, field))
-            if math.isnan(value):
-                complete = False  # a sensor dropout: the sensor delivers nothing
-            else:
-                pub.publish(Float64(data=value))
+        complete = not any(math.isnan(getattr(reading, field)) for field in MEASUREMENT_FIELDS)
+        if self._joint_names is None:
+            for pub, field in zip(self._measurement_pubs, MEASUREMENT_FIELDS):
+                value = float(getattr(reading, field))
+                if not math.isnan(value):  # NaN: a sensor dropout, the sensor is silent
+                    pub.publish(Float64(data=value))
+        else:
+            self._joint_state_pub.publish(self._joint_state(reading, state, stamp))
         joints = JointState(name=['trolley', 'hoist', 'sway'],
                             position=[state.trolley_position_m, state.cable_length_m,
                                       state.sway_angle_rad],
@@ -316,6 +436,20 @@ class SimGantryNode(Node):
             # No command answers an incomplete sample: go on by itself (module notes).
             self._turns_left = _TURNS_PER_INCOMPLETE_SAMPLE
             self._go_on.trigger()
+
+    def _joint_state(self, reading, state, stamp: Time) -> JointState:
+        msg = JointState()
+        msg.header.stamp = stamp
+        for name, position, velocity in zip(
+                self._joint_names,
+                (reading.trolley_position_m, reading.cable_length_m, reading.sway_angle_rad),
+                (reading.trolley_velocity_mps, state.cable_rate_mps, math.nan)):
+            if math.isnan(position) and math.isnan(velocity):
+                continue  # no reading of this joint in this sample
+            msg.name.append(name)
+            msg.position.append(float(position))
+            msg.velocity.append(float(velocity))
+        return msg
 
     @staticmethod
     def _markers(state, stamp: Time) -> MarkerArray:
