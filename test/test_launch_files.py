@@ -101,7 +101,7 @@ def nodes_of(tree):
         for item in (parameters.elts if parameters is not None else ()):
             if isinstance(item, ast.Dict):
                 keys = [string_value(k) for k in item.keys]
-                assert None not in keys, f'a parameter name that is not a literal: {ast.dump(item)}'
+                assert None not in keys, f'a parameter name is not a literal: {ast.dump(item)}'
                 names.update(keys)
         out.append((executable, names))
     return out
