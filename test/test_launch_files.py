@@ -152,13 +152,20 @@ def test_launch_configurations_are_declared_with_valid_defaults(path):
     assert used == set(declared), f'used {sorted(used)}, declared {sorted(declared)}'
 
 
+def share_files_named(path):
+    """Return the path parts of every file a launch file names in the package share."""
+    # They are written os.path.join(share, 'config', 'controller.yaml').
+    named = [[string_value(a) for a in c.args[1:]] for c in calls(read(path), 'join')]
+    for parts in named:
+        assert None not in parts, f'{path.name}: a share path that is not literal: {parts}'
+    return named
+
+
 @pytest.mark.parametrize('path', LAUNCH_FILES, ids=lambda p: p.name)
 def test_files_named_in_the_share_exist(path):
-    tree = read(path)
-    named = [[string_value(a) for a in c.args[1:]] for c in calls(tree, 'join')]
+    named = share_files_named(path)
     assert named, 'names no file in the share'
     for parts in named:
-        assert None not in parts, parts
         assert (REPO_ROOT.joinpath(*parts)).is_file(), '/'.join(parts)
 
 

@@ -19,7 +19,9 @@ Build the package with colcon, as a ROS 2 workspace would, and check the install
 ``<prefix>/lib/antisway_ros/<exe>``; these tests resolve the same way from a freshly
 built install space (in a temporary folder) and start every executable with --help.
 The list of executables is read from setup.py's source, independently of what the
-build produced.
+build produced.  The last tests follow the README's Ubuntu 24.04 recipe: a virtual
+environment with ``--system-site-packages`` over the ROS underlay, colcon run by that
+environment's Python.
 """
 
 import ast
@@ -31,6 +33,7 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import sysconfig
 import time
 
 import pytest
@@ -127,6 +130,17 @@ def test_share_holds_package_xml_and_config(package_prefix):
             share / 'config' / name, REPO_ROOT / 'config' / name, shallow=False), name
 
 
+def test_share_holds_the_launch_files_and_the_files_they_name(package_prefix):
+    from test_launch_files import LAUNCH_FILES, share_files_named
+    share = package_prefix / 'share' / PACKAGE
+    installed = sorted(p.name for p in (share / 'launch').glob('*'))
+    assert installed == [p.name for p in LAUNCH_FILES]
+    for path in LAUNCH_FILES:
+        assert filecmp.cmp(share / 'launch' / path.name, path, shallow=False), path.name
+        for parts in share_files_named(path):
+            assert share.joinpath(*parts).is_file(), f'{path.name}: {"/".join(parts)}'
+
+
 def test_installed_metadata_lists_the_setup_py_executables(package_prefix):
     # python -m antisway_ros dispatches through this metadata.
     egg_infos = list(package_prefix.glob(f'lib/python*/site-packages/{PACKAGE}-*.egg-info'))
@@ -202,3 +216,66 @@ def test_installed_simulate_runs_an_installed_scenario(install_base, package_pre
                          '--scenario', str(scenario), '--json', timeout_s=120)
     assert result.returncode == 0, tail(result.stderr)
     assert json.loads(result.stdout)['metrics']['settled'] is True
+
+
+# -- the README's Ubuntu 24.04 recipe ---------------------------------------------------
+
+#: The recipe's commands, as the README gives them (run from the workspace).
+VENV_RECIPE = ('python3 -m venv --system-site-packages venv',
+               'touch venv/COLCON_IGNORE',
+               'venv/bin/python -m pip install mcap rosbags',
+               'venv/bin/python -m colcon build --paths src/antisway_ros')
+
+
+def test_readme_gives_the_virtual_environment_recipe():
+    readme = (REPO_ROOT / 'README.md').read_text(encoding='utf-8')
+    for command in VENV_RECIPE:
+        assert f'\n{command}\n' in readme, f'README no longer says: {command}'
+
+
+@pytest.fixture(scope='module')
+def venv_workspace(tmp_path_factory):
+    """
+    Follow the recipe in a temporary workspace; return (workspace, environment).
+
+    The Python running the tests plays Ubuntu's: its site-packages (rclpy, the
+    messages, colcon, numpy, mcap, rosbags) go on PYTHONPATH, as sourcing
+    /opt/ros/jazzy/setup.bash puts ROS's there; so the pip step has nothing to add
+    and is left out (it needs the network).
+    """
+    workspace = tmp_path_factory.mktemp('venv_ws')
+    (workspace / 'src').mkdir()
+    (workspace / 'src' / PACKAGE).symlink_to(REPO_ROOT, target_is_directory=True)
+    env = dict(os.environ)
+    env['PYTHONPATH'] = sysconfig.get_paths()['purelib']
+    env['COLCON_HOME'] = str(workspace / 'colcon_home')
+    base_python = getattr(sys, '_base_executable', sys.executable)
+    for command in (VENV_RECIPE[0].replace('python3', base_python, 1), VENV_RECIPE[1],
+                    VENV_RECIPE[3]):
+        result = subprocess.run(command.split(), cwd=workspace, env=env, capture_output=True,
+                                text=True, timeout=BUILD_TIMEOUT_S, stdin=subprocess.DEVNULL)
+        assert result.returncode == 0, f'{command}:\n{tail(result.stdout + result.stderr)}'
+    return workspace, env
+
+
+def test_venv_build_runs_the_executables_with_the_venv_python(venv_workspace):
+    workspace, env = venv_workspace
+    venv_python = workspace / 'venv' / 'bin' / 'python'
+    bin_dir = workspace / 'install' / PACKAGE / 'lib' / PACKAGE
+    for name in sorted(CONSOLE_SCRIPTS):
+        first_line = (bin_dir / name).read_text(encoding='utf-8').splitlines()[0]
+        # The venv's Python, which holds what pip installed: not the one colcon ran from.
+        assert first_line == f'#!{venv_python}', f'{name}: {first_line}'
+    script = '. "$0/setup.sh" && exec "$@"'
+    result = subprocess.run(
+        ['bash', '-c', script, str(workspace / 'install'), str(bin_dir / 'analyze'), '--help'],
+        cwd=workspace, env=env, capture_output=True, text=True, timeout=HELP_TIMEOUT_S,
+        stdin=subprocess.DEVNULL)
+    assert result.returncode == 0, tail(result.stderr)
+    check = ('import antisway_ros, antisway_ros.bag.writer, antisway_ros.nodes.sim_gantry; '
+             'print(antisway_ros.__file__)')
+    result = subprocess.run(['bash', '-c', script, str(workspace / 'install'), str(venv_python),
+                             '-c', check], cwd=workspace, env=env, capture_output=True,
+                            text=True, timeout=HELP_TIMEOUT_S, stdin=subprocess.DEVNULL)
+    assert result.returncode == 0, tail(result.stderr)
+    assert (workspace / 'install' / PACKAGE) in Path(result.stdout.strip()).parents
