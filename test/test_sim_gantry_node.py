@@ -25,6 +25,7 @@ from antisway_ros import interfaces
 from antisway_ros.core.drive import DriveModel
 from antisway_ros.core.errors import ParameterError, ScenarioError
 from antisway_ros.core.plant import GantryPlant, PlantConfig, SensorModel
+from antisway_ros.core.scenario import Scenario
 from antisway_ros.nodes.ros_common import qos_profile
 from antisway_ros.nodes.sim_gantry import SimGantryNode
 import pytest
@@ -73,9 +74,9 @@ class Drive(Node):
                 Float64MultiArray, command_topic,
                 qos_profile(interfaces.JOINT_GROUP_VELOCITY_COMMAND.qos))
         if joint_state_topic is not None:
-            # Best effort, as a sensor reader: it connects to any publisher.
+            # Reliable with a long queue: a test reader that must miss nothing.
             self.create_subscription(JointState, joint_state_topic, self.joint_states.append,
-                                     qos_profile(interfaces.SENSOR_QOS))
+                                     qos_profile(interfaces.QosSpec(True, False, 1000)))
         for topic, store in zip(interfaces.MEASUREMENT_TOPICS, self.readings):
             self.create_subscription(Float64, topic.name, lambda m, s=store: s.append(m.data),
                                      qos_profile(topic.qos))
@@ -385,3 +386,102 @@ def test_joint_state_leaves_out_a_joint_in_a_dropout(rig, tmp_path):
 ])
 def test_invalid_wiring_parameters_raise_naming_the_problem(params, named):
     test_invalid_parameters_raise_naming_the_problem(params, ParameterError, named)
+
+
+TIMED_SCENARIO = {
+    'duration_s': 1.0, 'seed': 4, 'targets': [{'time_s': 0.0, 'position_m': 1.0}],
+    'plant': {'cable_length_m': 6.0, 'sway_angle_rad': 0.05, 'sensors': {
+        'rate_hz': 100.0, 'sway_angle_rad': {'rate_hz': 50.0, 'phase_s': 0.004,
+                                             'latency_s': 0.03},
+        'trolley_position_m': {'rate_hz': 200.0},
+        'cable_length_m': {'rate_hz': 10.0, 'latency_s': 0.05, 'stamped': False},
+        'sway_rate_radps': {'rate_hz': 25.0, 'noise': 0.001}}}}
+#: Readings delivered by then are compared (the run goes on a little past it).
+COMPARED_UNTIL_S = 0.4
+
+
+def timed_run(rig, tmp_path, output):
+    """Run the scenario paced on sim time; return (drive, readings of the core plant)."""
+    path = tmp_path / 'timed.yaml'
+    path.write_text(yaml.safe_dump(TIMED_SCENARIO))
+    sim, drive, spin_until = rig([], {
+        'scenario': str(path), 'use_sim_clock': True, 'lockstep': False,
+        'real_time_factor': 2.0, 'output': output},
+        joint_state_topic=interfaces.JOINT_STATES.name)
+    assert sim.period_s == pytest.approx(0.005)  # the fastest sensor's period
+    # Until the 200 Hz position sensor has delivered past the compared span (the readers
+    # may lag the clock).
+    if output == 'joint_state':
+        assert spin_until(lambda: drive.joint_states and stamp_s(
+            drive.joint_states[-1].header.stamp) >= COMPARED_UNTIL_S + 0.05)
+    else:
+        assert spin_until(lambda: len(drive.readings[2]) >= 200 * (COMPARED_UNTIL_S + 0.05))
+    # The core plant holding the same (zero) command, read in one go.
+    scenario = Scenario.load(str(path))
+    plant = GantryPlant(scenario.plant, scenario.seed)
+    expected = [r for r in plant.run_to(0.0, COMPARED_UNTIL_S)
+                if r.delivered_s <= COMPARED_UNTIL_S + 1e-9]
+    return drive, expected
+
+
+def test_sensors_on_their_own_clocks_as_joint_states(rig, tmp_path):
+    drive, expected = timed_run(rig, tmp_path, 'joint_state')
+    fields = {'trolley_position_m': ('trolley', 'position'),
+              'trolley_velocity_mps': ('trolley', 'velocity'),
+              'cable_length_m': ('hoist', 'position'),
+              'sway_angle_rad': ('sway', 'position'), 'sway_rate_radps': ('sway', 'velocity')}
+    published = {name: [] for name in fields}
+    for msg in drive.joint_states:
+        assert len(msg.name) == 1  # one reading, one joint
+        for name, (joint, field) in fields.items():
+            value = getattr(msg, field)[0]
+            if msg.name[0] == joint and not math.isnan(value):
+                published[name].append((stamp_s(msg.header.stamp), value))
+    for name in fields:
+        mine = [(r.reading.stamp_s, r.reading.value) for r in expected if r.measurement == name]
+        assert len(published[name]) >= len(mine) > 0, name
+        assert published[name][:len(mine)] == [pytest.approx(m, abs=1e-9) for m in mine], name
+    # The stamps in closed form: the angle stamped when taken (0.004 + k / 50 s, delivered
+    # 0.03 s later), the cable length unstamped, so stamped on delivery (k / 10 + 0.05 s).
+    angle = [t for t, _ in published['sway_angle_rad']]
+    assert angle[:19] == pytest.approx([0.004 + 0.02 * k for k in range(19)], abs=1e-9)
+    cable = [t for t, _ in published['cable_length_m']]
+    assert cable[:4] == pytest.approx([0.05, 0.15, 0.25, 0.35], abs=1e-9)
+    assert len([t for t, _ in published['trolley_position_m'] if t <= 0.4 + 1e-9]) == 81
+    # Published on delivery: the first angle reading (taken 0.004 s, delivered 0.034 s)
+    # comes at the tick of 0.035 s, after the trolley readings of 0.030 s, before 0.035 s's.
+    order = [(m.name[0], round(stamp_s(m.header.stamp), 6)) for m in drive.joint_states]
+    first_angle = order.index(('sway', 0.004))
+    assert max(i for i, o in enumerate(order) if o == ('trolley', 0.03)) < first_angle
+    assert first_angle < min(i for i, o in enumerate(order) if o == ('trolley', 0.035))
+
+
+def test_sensors_on_their_own_clocks_as_topics(rig, tmp_path):
+    drive, expected = timed_run(rig, tmp_path, 'topics')
+    assert drive.joint_states == []
+    for topic_readings, name in zip(drive.readings, ('sway_angle_rad', 'trolley_velocity_mps',
+                                                     'trolley_position_m', 'cable_length_m')):
+        mine = [r.reading.value for r in expected if r.measurement == name]
+        assert len(topic_readings) >= len(mine) > 0, name
+        assert topic_readings[:len(mine)] == pytest.approx(mine, abs=1e-9), name
+
+
+def test_sensors_on_their_own_clocks_in_real_time_are_stamped_from_the_start(rig, tmp_path):
+    path = tmp_path / 'timed.yaml'
+    path.write_text(yaml.safe_dump(TIMED_SCENARIO))
+    sim, drive, spin_until = rig([], {'scenario': str(path), 'use_sim_clock': False,
+                                      'output': 'joint_state'},
+                                 joint_state_topic=interfaces.JOINT_STATES.name)
+    assert spin_until(lambda: sum(m.name[0] == 'sway' and not math.isnan(m.position[0])
+                                  for m in drive.joint_states) >= 3)
+    assert drive.clock == []
+
+    def ns(msg):
+        return msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+
+    start = ns(drive.joint_states[0])  # the first tick's readings, t = 0
+    assert start > 10 ** 18  # the system clock
+    angle = [ns(m) - start for m in drive.joint_states
+             if m.name[0] == 'sway' and not math.isnan(m.position[0])]
+    # Plant time on the ROS clock from the first tick: 0.004 + k / 50 s.
+    assert angle[:3] == [4_000_000, 24_000_000, 44_000_000]

@@ -39,10 +39,19 @@ Two wirings
   An array too short for that index is ignored with a warning, like a non-finite
   command: the drive holds.
 
-Every sensor reads at ``sensors.rate_hz`` from t = 0 without latency; a scenario whose
-sensors have rates, phases or latencies of their own (``sensors.<measurement>``
-sections) runs here with those ignored, and the node says so at start-up (the core
-simulator, :func:`antisway_ros.core.simulator.run_scenario`, models them).
+Sensor timing
+-------------
+With the node's own parameters every sensor reads at ``sensors.rate_hz`` from t = 0
+without latency: one sample at a time, as above.  A scenario may give sensors rates,
+phases and latencies of their own (``sensors.<measurement>`` sections).  Paced and in
+real time, the node then steps on a tick of the fastest sensor's period (at most
+1 kHz) and publishes each reading at the first tick at or after its delivery
+(:meth:`~antisway_ros.core.plant.GantryPlant.run_to`): a reading of a
+``std_msgs/Float64`` topic on its own, a JointState with the one joint it measures (the
+other field NaN) stamped as the sensor stamps it (when taken; when delivered for an
+unstamped sensor).  A sway-rate sensor shows only in the JointState (sway joint
+velocity).  Lockstep (one sample per command) reads every sensor in step at
+``sensors.rate_hz`` and says so at start-up.
 
 Timing modes
 ------------
@@ -105,6 +114,7 @@ from ..core.errors import ParameterError
 from ..core.params import ParamSpec
 from ..core.plant import GantryPlant, PlantConfig, SensorModel
 from ..core.scenario import DRIVE_PARAMETERS, PLANT_PARAMETERS, Scenario, SENSOR_PARAMETERS
+from ..core.sensors import EDGE_S
 
 __all__ = ['SimGantryNode', 'PARAMETERS', 'PLANT_PARAMETER_SPECS', 'main',
            'plant_from_parameters']
@@ -114,6 +124,12 @@ _WARN_PERIOD_S = 1.0
 _START_DELAY_S = 0.01
 #: Lockstep: executor turns an incomplete sample stays out before the next (module notes).
 _TURNS_PER_INCOMPLETE_SAMPLE = 2
+#: Shortest tick, s, with sensors on their own clocks (a Python timer goes no faster).
+_FASTEST_TICK_S = 1e-3
+#: The (JointState joint, field) each measurement is read into: 0 trolley, 1 hoist, 2 sway.
+_JOINT_FIELDS = {'trolley_position_m': (0, 'position'), 'trolley_velocity_mps': (0, 'velocity'),
+                 'cable_length_m': (1, 'position'), 'sway_angle_rad': (2, 'position'),
+                 'sway_rate_radps': (2, 'velocity')}
 
 
 def _fixed(specs, prefix=''):
@@ -240,15 +256,22 @@ class SimGantryNode(Node):
         values = declare_parameter_table(self, PARAMETERS)
         check_wiring(values)
         config, seed = plant_from_parameters(values)
-        if not config.sensors.in_step:
-            self.get_logger().warning(
-                'the scenario gives sensors rates, phases or latencies of their own; this '
-                f'node reads every sensor at {config.sensors.rate_hz:g} Hz from t = 0 '
-                'without latency (the core simulator models them)')
         self._plant = GantryPlant(config, seed)
         self._period_s = 1.0 / config.sensors.rate_hz
         self._sim_clock = values['use_sim_clock']
         self._lockstep = self._sim_clock and values['lockstep']
+        # Sensors on their own clocks (module notes): a tick instead of samples.
+        self._timed = not (config.sensors.in_step or self._lockstep)
+        if self._timed:
+            self._period_s = max(min(s.period_s for s in config.sensors.sensors()),
+                                 _FASTEST_TICK_S)
+            self._deliveries = []
+            self._start_stamp_ns = None
+        elif not config.sensors.in_step:
+            self.get_logger().warning(
+                'the scenario gives sensors rates, phases or latencies of their own; '
+                f'lockstep reads every sensor at {config.sensors.rate_hz:g} Hz from t = 0 '
+                'without latency (paced or real time, the node models them)')
         self._marker_every = values['marker_every']
         self._samples = 0
         self._commands = 0
@@ -316,7 +339,11 @@ class SimGantryNode(Node):
 
     @property
     def samples_published(self) -> int:
-        """Return the number of samples published (sample k is the state at k / rate)."""
+        """
+        Return the number of samples (ticks, sensors on their own clocks) published.
+
+        Sample k is the state at ``k * period_s``.
+        """
         return self._samples
 
     @property
@@ -326,7 +353,7 @@ class SimGantryNode(Node):
 
     @property
     def period_s(self) -> float:
-        """Return the sample period, s."""
+        """Return the sample period (the tick, sensors on their own clocks), s."""
         return self._period_s
 
     # -- stepping ----------------------------------------------------------------------
@@ -387,6 +414,9 @@ class SimGantryNode(Node):
             self._advance_and_publish()
 
     def _on_tick(self) -> None:
+        if self._timed:
+            self._on_timed_tick()
+            return
         if self._samples:
             self._advance()
         self._publish_sample()
@@ -401,6 +431,56 @@ class SimGantryNode(Node):
     def _advance_and_publish(self) -> None:
         self._advance()
         self._publish_sample()
+
+    def _stamp(self, t_s: float) -> Time:
+        """Return the ROS time of plant time ``t_s`` (s): itself on sim time."""
+        if self._sim_clock:
+            return _time_msg(round(t_s * 1e9))
+        return _time_msg(self._start_stamp_ns + round(t_s * 1e9))
+
+    def _on_timed_tick(self) -> None:
+        if self._start_stamp_ns is None and not self._sim_clock:
+            self._start_stamp_ns = self.get_clock().now().nanoseconds
+        t = self._samples * self._period_s  # a product: ticks do not drift
+        command = self._pending if self._pending is not None else self._plant.state.command_mps
+        self._pending = None
+        self._deliveries += self._plant.run_to(command, t)
+        if self._sim_clock:
+            self._clock_pub.publish(ClockMsg(clock=self._stamp(t)))
+        due = sorted((r for r in self._deliveries if r.delivered_s <= t + EDGE_S),
+                     key=lambda r: r.delivered_s)
+        self._deliveries = [r for r in self._deliveries if r.delivered_s > t + EDGE_S]
+        for reading in due:
+            self._publish_reading(reading)
+        self._publish_state(self._stamp(t))
+
+    def _publish_reading(self, sensor_reading) -> None:
+        name, reading = sensor_reading.measurement, sensor_reading.reading
+        if self._joint_names is None:
+            if name in MEASUREMENT_FIELDS:  # a sway-rate sensor has no topic of its own
+                self._measurement_pubs[MEASUREMENT_FIELDS.index(name)].publish(
+                    Float64(data=float(reading.value)))
+            return
+        joint, field = _JOINT_FIELDS[name]
+        msg = JointState(name=[self._joint_names[joint]], position=[math.nan],
+                         velocity=[math.nan])
+        getattr(msg, field)[0] = float(reading.value)
+        msg.header.stamp = self._stamp(reading.stamp_s)
+        self._joint_state_pub.publish(msg)
+
+    def _publish_state(self, stamp: Time) -> None:
+        """Publish the true state and (every marker_every samples) the markers."""
+        state = self._plant.state
+        joints = JointState(name=['trolley', 'hoist', 'sway'],
+                            position=[state.trolley_position_m, state.cable_length_m,
+                                      state.sway_angle_rad],
+                            velocity=[state.trolley_velocity_mps, state.cable_rate_mps,
+                                      state.sway_rate_radps])
+        joints.header.stamp = stamp
+        self._true_state_pub.publish(joints)
+        if self._samples % self._marker_every == 0:
+            self._markers_pub.publish(self._markers(state, stamp))
+        self._samples += 1
 
     def _publish_sample(self) -> None:
         state = self._plant.state
@@ -419,16 +499,7 @@ class SimGantryNode(Node):
                     pub.publish(Float64(data=value))
         else:
             self._joint_state_pub.publish(self._joint_state(reading, state, stamp))
-        joints = JointState(name=['trolley', 'hoist', 'sway'],
-                            position=[state.trolley_position_m, state.cable_length_m,
-                                      state.sway_angle_rad],
-                            velocity=[state.trolley_velocity_mps, state.cable_rate_mps,
-                                      state.sway_rate_radps])
-        joints.header.stamp = stamp
-        self._true_state_pub.publish(joints)
-        if self._samples % self._marker_every == 0:
-            self._markers_pub.publish(self._markers(state, stamp))
-        self._samples += 1
+        self._publish_state(stamp)
         if self._lockstep and complete:
             self._awaiting = True
             self._watchdog.reset()
