@@ -46,9 +46,9 @@ without latency: one sample at a time, as above.  A scenario may give sensors ra
 phases and latencies of their own (``sensors.<measurement>`` sections).  Paced and in
 real time, the node then steps on a tick of the fastest sensor's period (at most
 1 kHz) and publishes each reading at the first tick at or after its delivery
-(:meth:`~antisway_ros.core.plant.GantryPlant.run_to`): a reading of a
-``std_msgs/Float64`` topic on its own, a JointState with the one joint it measures (the
-other field NaN) stamped as the sensor stamps it (when taken; when delivered for an
+(:meth:`~antisway_ros.core.plant.GantryPlant.run_to`), each in a message of its own:
+a ``Float64`` on its topic, or a JointState holding the one joint it measures (the
+other field NaN), stamped as the sensor stamps it (when taken; on delivery for an
 unstamped sensor).  A sway-rate sensor shows only in the JointState (sway joint
 velocity).  Lockstep (one sample per command) reads every sensor in step at
 ``sensors.rate_hz`` and says so at start-up.
