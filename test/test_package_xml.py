@@ -73,11 +73,15 @@ def dependencies(package_xml, *tags):
             for element in root.findall(tag)}
 
 
-def undeclared(imports, declared):
-    """Return sorted 'module (file) -> key' for every import whose key is not declared."""
+def undeclared(imports, declared, local=()):
+    """
+    Return sorted 'module (file) -> key' for every import whose key is not declared.
+
+    ``local`` names modules of the scanned folder itself (a test importing another).
+    """
     missing = []
     for module, path in sorted(imports.items()):
-        if module == PACKAGE or module in sys.stdlib_module_names:
+        if module == PACKAGE or module in sys.stdlib_module_names or module in local:
             continue
         key = PYTHON_KEYS.get(module, module)
         if key is not None and key not in declared:
@@ -102,9 +106,10 @@ def test_every_import_of_the_package_is_an_exec_dependency():
 
 
 def test_every_import_of_the_tests_is_a_dependency():
-    imports = top_level_imports(sorted((REPO_ROOT / 'test').glob('*.py')))
+    tests = sorted((REPO_ROOT / 'test').glob('*.py'))
+    imports = top_level_imports(tests)
     declared = dependencies(REPO_ROOT / 'package.xml', 'exec_depend', 'test_depend')
-    assert undeclared(imports, declared) == []
+    assert undeclared(imports, declared, local={p.stem for p in tests}) == []
 
 
 def test_an_undeclared_import_is_reported(tmp_path):
@@ -116,6 +121,8 @@ def test_an_undeclared_import_is_reported(tmp_path):
     # Relative to a fake root, as the report names files relative to the repository.
     reports = undeclared({k: REPO_ROOT / 'x.py' for k in imports}, {'python3-numpy'})
     assert reports == ['pandas (x.py) -> pandas', 'tf2_ros (x.py) -> tf2_ros']
+    assert undeclared({k: REPO_ROOT / 'x.py' for k in imports}, {'python3-numpy'},
+                      local={'pandas'}) == ['tf2_ros (x.py) -> tf2_ros']
 
 
 @pytest.mark.parametrize('key', ['python3-rosbags-pip', 'mcap-ros2-support', 'rcl_interfaces'])
