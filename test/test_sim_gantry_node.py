@@ -25,6 +25,7 @@ from antisway_ros import interfaces
 from antisway_ros.core.drive import DriveModel
 from antisway_ros.core.errors import ParameterError, ScenarioError
 from antisway_ros.core.plant import GantryPlant, PlantConfig, SensorModel
+from antisway_ros.core.scenario import Scenario
 from antisway_ros.nodes.ros_common import qos_profile
 from antisway_ros.nodes.sim_gantry import SimGantryNode
 import pytest
@@ -35,7 +36,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Float64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 import yaml
 
@@ -51,16 +52,31 @@ def stamp_s(msg_stamp):
 
 
 class Drive(Node):
-    """A scripted controller: answers sample k with ``commands[k]`` (nothing past the end)."""
+    """
+    A scripted controller: answers sample k with ``commands[k]`` (nothing past the end).
 
-    def __init__(self, context, commands=()):
+    ``command_topic`` set: it sends each command as a Float64MultiArray, the command
+    itself (a float) or an array (a list), as a ros2_control controller would.
+    ``joint_state_topic`` set: it also listens to the JointState readings there.
+    """
+
+    def __init__(self, context, commands=(), command_topic=None, joint_state_topic=None):
         super().__init__('scripted_drive', context=context)
         self.commands = list(commands)
-        self.states, self.markers, self.clock = [], [], []
+        self.states, self.markers, self.clock, self.joint_states = [], [], [], []
         self.readings = [[] for _ in interfaces.MEASUREMENT_TOPICS]
-        self.command_pub = self.create_publisher(
-            Float64, interfaces.VELOCITY_COMMAND.name,
-            qos_profile(interfaces.VELOCITY_COMMAND.qos))
+        if command_topic is None:
+            self.command_pub = self.create_publisher(
+                Float64, interfaces.VELOCITY_COMMAND.name,
+                qos_profile(interfaces.VELOCITY_COMMAND.qos))
+        else:
+            self.command_pub = self.create_publisher(
+                Float64MultiArray, command_topic,
+                qos_profile(interfaces.JOINT_GROUP_VELOCITY_COMMAND.qos))
+        if joint_state_topic is not None:
+            # Reliable with a long queue: a test reader that must miss nothing.
+            self.create_subscription(JointState, joint_state_topic, self.joint_states.append,
+                                     qos_profile(interfaces.QosSpec(True, False, 1000)))
         for topic, store in zip(interfaces.MEASUREMENT_TOPICS, self.readings):
             self.create_subscription(Float64, topic.name, lambda m, s=store: s.append(m.data),
                                      qos_profile(topic.qos))
@@ -76,7 +92,12 @@ class Drive(Node):
         k = len(self.states)
         self.states.append(msg)
         if k < len(self.commands):
-            self.command_pub.publish(Float64(data=float(self.commands[k])))
+            command = self.commands[k]
+            if self.command_pub.msg_type is Float64:
+                self.command_pub.publish(Float64(data=float(command)))
+            else:
+                data = command if isinstance(command, list) else [float(command)]
+                self.command_pub.publish(Float64MultiArray(data=data))
 
 
 @pytest.fixture
@@ -84,12 +105,12 @@ def rig():
     """Return build(commands, params) -> (sim node, drive, spin_until)."""
     contexts, nodes = [], []
 
-    def build(commands, params):
+    def build(commands, params, **drive_topics):
         ctx = Context()
         rclpy.init(context=ctx)
         contexts.append(ctx)
         executor = SingleThreadedExecutor(context=ctx)
-        drive = Drive(ctx, commands)
+        drive = Drive(ctx, commands, **drive_topics)
         sim = SimGantryNode(context=ctx, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
         nodes.extend([sim, drive])
@@ -269,3 +290,198 @@ def test_invalid_parameters_raise_naming_the_problem(params, error, named):
                 Parameter(k, value=v) for k, v in params.items()])
     finally:
         ctx.try_shutdown()
+
+
+ROS2_CONTROL = {'output': 'joint_state', 'joint_state_topic': 'crane/joint_states',
+                'trolley_joint': 'bridge_x', 'hoist_joint': 'winch', 'sway_joint': 'rope_swing',
+                'input': 'joint_group_velocity', 'command_topic': 'crane_velocity/commands',
+                'trolley_joint_index': 1}
+ROS2_CONTROL_TOPICS = {'command_topic': 'crane_velocity/commands',
+                       'joint_state_topic': 'crane/joint_states'}
+
+
+def test_joint_state_out_and_joint_group_command_in_follow_the_core_plant(rig):
+    # The trolley is joint 1 of the command array; the values beside it are decoys
+    # a wrong index would drive with.
+    velocities = [0.4, 0.8, 0.8, -0.2, 0.0, 0.5]
+    commands = [[-0.7, c, 0.9] for c in velocities]
+    params = {'sensors.rate_hz': 50.0, 'cable_length_m': 7.0, 'sway_angle_rad': 0.05,
+              **QUIET, **LOCKSTEP, **ROS2_CONTROL}
+    sim, drive, spin_until = rig(commands, params, **ROS2_CONTROL_TOPICS)
+    n = len(commands) + 1
+    assert spin_until(lambda: len(drive.joint_states) == n and len(drive.states) == n)
+    spin_until.drain()
+    assert len(drive.joint_states) == n == sim.samples_published
+    # No reading on the four Float64 topics in this wiring.
+    assert all(r == [] for r in drive.readings)
+    # The core plant, built independently and stepped with the trolley's commands.
+    plant = GantryPlant(PlantConfig(cable_length_m=7.0, sway_angle_rad=0.05,
+                                    sensors=SensorModel(rate_hz=50.0)))
+    for k, msg in enumerate(drive.joint_states):
+        assert list(msg.name) == ['bridge_x', 'winch', 'rope_swing']
+        assert stamp_s(msg.header.stamp) == pytest.approx(0.02 * k, abs=1e-9)
+        assert msg.header.stamp == drive.states[k].header.stamp
+        s = plant.state
+        assert list(msg.position) == pytest.approx(
+            [s.trolley_position_m, s.cable_length_m, s.sway_angle_rad], abs=1e-12)
+        assert list(msg.velocity[:2]) == pytest.approx(
+            [s.trolley_velocity_mps, s.cable_rate_mps], abs=1e-12)
+        assert math.isnan(msg.velocity[2])  # no sway-rate sensor
+        if k < len(velocities):
+            plant.advance(velocities[k], 0.02)
+    assert drive.joint_states[-1].position[0] > 0.005  # it moved forward (decoys: -0.7, 0.9)
+
+
+def test_joint_group_command_moves_an_ideal_drive_by_the_indexed_velocity(rig):
+    velocities = [0.3, -0.6, 0.1]
+    commands = [[c, 2.0] for c in velocities]
+    params = {'sensors.rate_hz': 50.0, **QUIET, **IDEAL_DRIVE, **LOCKSTEP,
+              'input': 'joint_group_velocity', 'trolley_joint_index': 0}
+    sim, drive, spin_until = rig(commands, params,
+                                 command_topic=interfaces.JOINT_GROUP_VELOCITY_COMMAND.name)
+    assert spin_until(lambda: len(drive.states) == len(commands) + 1)
+    x = [st.position[0] for st in drive.states]
+    for k, c in enumerate(velocities):
+        assert x[k + 1] - x[k] == pytest.approx(c * 0.02, abs=1e-12)
+
+
+def test_command_array_too_short_for_the_index_is_ignored_and_the_drive_holds(rig):
+    commands = [[0.0, 0.0, 0.5], [0.0, 0.25], [], [0.0, 0.0, -0.5]]
+    params = {'sensors.rate_hz': 50.0, **QUIET, **IDEAL_DRIVE, **LOCKSTEP,
+              'input': 'joint_group_velocity', 'trolley_joint_index': 2}
+    sim, drive, spin_until = rig(commands, params,
+                                 command_topic=interfaces.JOINT_GROUP_VELOCITY_COMMAND.name)
+    assert spin_until(lambda: len(drive.states) == len(commands) + 1)
+    v = [st.velocity[0] for st in drive.states]
+    assert v[1:] == pytest.approx([0.5, 0.5, 0.5, -0.5], abs=1e-12)
+    assert sim.plant.rejected_commands == 2
+
+
+def test_joint_state_leaves_out_a_joint_in_a_dropout(rig, tmp_path):
+    path = tmp_path / 'dropout.yaml'
+    path.write_text(yaml.safe_dump({
+        'duration_s': 1.0, 'targets': [{'time_s': 0.0, 'position_m': 1.0}],
+        'plant': {'sensors': {'rate_hz': 20.0, 'angle_noise_rad': 0.0},
+                  'dropouts': [{'start_s': 0.1, 'duration_s': 0.1}]}}))
+    sim, drive, spin_until = rig([0.0] * 6, {'scenario': str(path), **LOCKSTEP,
+                                             'output': 'joint_state'},
+                                 joint_state_topic=interfaces.JOINT_STATES.name)
+    assert spin_until(lambda: len(drive.joint_states) == 7)
+    names = [list(m.name) for m in drive.joint_states]
+    # Samples 2 and 3 (t = 0.10 and 0.15 s) have no angle reading: no sway joint.
+    assert names == [['trolley', 'hoist', 'sway']] * 2 + [['trolley', 'hoist']] * 2 \
+        + [['trolley', 'hoist', 'sway']] * 3
+    assert all(len(m.position) == len(m.velocity) == len(m.name) for m in drive.joint_states)
+
+
+@pytest.mark.parametrize('params, named', [
+    ({'output': 'ros2_control'}, 'output'),
+    ({'input': 'Float64MultiArray'}, 'input'),
+    ({'input': 'joint_group_velocity', 'trolley_joint_index': -1}, 'trolley_joint_index'),
+    ({'input': 'joint_group_velocity', 'command_topic': ''}, 'command_topic'),
+    ({'input': 'joint_group_velocity', 'command_topic': 'bad topic!'}, 'command_topic'),
+    ({'output': 'joint_state', 'hoist_joint': 'trolley'}, 'three different joints'),
+    ({'output': 'joint_state', 'sway_joint': ' '}, 'sway_joint'),
+    ({'output': 'joint_state', 'joint_state_topic': '2joints'}, 'joint_state_topic'),
+])
+def test_invalid_wiring_parameters_raise_naming_the_problem(params, named):
+    test_invalid_parameters_raise_naming_the_problem(params, ParameterError, named)
+
+
+TIMED_SCENARIO = {
+    'duration_s': 1.0, 'seed': 4, 'targets': [{'time_s': 0.0, 'position_m': 1.0}],
+    'plant': {'cable_length_m': 6.0, 'sway_angle_rad': 0.05, 'sensors': {
+        'rate_hz': 100.0, 'sway_angle_rad': {'rate_hz': 50.0, 'phase_s': 0.004,
+                                             'latency_s': 0.03},
+        'trolley_position_m': {'rate_hz': 200.0},
+        'cable_length_m': {'rate_hz': 10.0, 'latency_s': 0.05, 'stamped': False},
+        'sway_rate_radps': {'rate_hz': 25.0, 'noise': 0.001}}}}
+#: Readings delivered by then are compared (the run goes on a little past it).
+COMPARED_UNTIL_S = 0.4
+
+
+def timed_run(rig, tmp_path, output):
+    """Run the scenario paced on sim time; return (drive, readings of the core plant)."""
+    path = tmp_path / 'timed.yaml'
+    path.write_text(yaml.safe_dump(TIMED_SCENARIO))
+    sim, drive, spin_until = rig([], {
+        'scenario': str(path), 'use_sim_clock': True, 'lockstep': False,
+        'real_time_factor': 2.0, 'output': output},
+        joint_state_topic=interfaces.JOINT_STATES.name)
+    assert sim.period_s == pytest.approx(0.005)  # the fastest sensor's period
+    # Until the 200 Hz position sensor has delivered past the compared span (the readers
+    # may lag the clock).
+    if output == 'joint_state':
+        assert spin_until(lambda: drive.joint_states and stamp_s(
+            drive.joint_states[-1].header.stamp) >= COMPARED_UNTIL_S + 0.05)
+    else:
+        assert spin_until(lambda: len(drive.readings[2]) >= 200 * (COMPARED_UNTIL_S + 0.05))
+    # The core plant holding the same (zero) command, read in one go.
+    scenario = Scenario.load(str(path))
+    plant = GantryPlant(scenario.plant, scenario.seed)
+    expected = [r for r in plant.run_to(0.0, COMPARED_UNTIL_S)
+                if r.delivered_s <= COMPARED_UNTIL_S + 1e-9]
+    return drive, expected
+
+
+def test_sensors_on_their_own_clocks_as_joint_states(rig, tmp_path):
+    drive, expected = timed_run(rig, tmp_path, 'joint_state')
+    fields = {'trolley_position_m': ('trolley', 'position'),
+              'trolley_velocity_mps': ('trolley', 'velocity'),
+              'cable_length_m': ('hoist', 'position'),
+              'sway_angle_rad': ('sway', 'position'), 'sway_rate_radps': ('sway', 'velocity')}
+    published = {name: [] for name in fields}
+    for msg in drive.joint_states:
+        assert len(msg.name) == 1  # one reading, one joint
+        for name, (joint, field) in fields.items():
+            value = getattr(msg, field)[0]
+            if msg.name[0] == joint and not math.isnan(value):
+                published[name].append((stamp_s(msg.header.stamp), value))
+    for name in fields:
+        mine = [(r.reading.stamp_s, r.reading.value) for r in expected if r.measurement == name]
+        assert len(published[name]) >= len(mine) > 0, name
+        assert published[name][:len(mine)] == [pytest.approx(m, abs=1e-9) for m in mine], name
+    # The stamps in closed form: the angle stamped when taken (0.004 + k / 50 s, delivered
+    # 0.03 s later), the cable length unstamped, so stamped on delivery (k / 10 + 0.05 s).
+    angle = [t for t, _ in published['sway_angle_rad']]
+    assert angle[:19] == pytest.approx([0.004 + 0.02 * k for k in range(19)], abs=1e-9)
+    cable = [t for t, _ in published['cable_length_m']]
+    assert cable[:4] == pytest.approx([0.05, 0.15, 0.25, 0.35], abs=1e-9)
+    assert len([t for t, _ in published['trolley_position_m'] if t <= 0.4 + 1e-9]) == 81
+    # Published on delivery: the first angle reading (taken 0.004 s, delivered 0.034 s)
+    # comes at the tick of 0.035 s, after the trolley readings of 0.030 s, before 0.035 s's.
+    order = [(m.name[0], round(stamp_s(m.header.stamp), 6)) for m in drive.joint_states]
+    first_angle = order.index(('sway', 0.004))
+    assert max(i for i, o in enumerate(order) if o == ('trolley', 0.03)) < first_angle
+    assert first_angle < min(i for i, o in enumerate(order) if o == ('trolley', 0.035))
+
+
+def test_sensors_on_their_own_clocks_as_topics(rig, tmp_path):
+    drive, expected = timed_run(rig, tmp_path, 'topics')
+    assert drive.joint_states == []
+    for topic_readings, name in zip(drive.readings, ('sway_angle_rad', 'trolley_velocity_mps',
+                                                     'trolley_position_m', 'cable_length_m')):
+        mine = [r.reading.value for r in expected if r.measurement == name]
+        assert len(topic_readings) >= len(mine) > 0, name
+        assert topic_readings[:len(mine)] == pytest.approx(mine, abs=1e-9), name
+
+
+def test_sensors_on_their_own_clocks_in_real_time_are_stamped_from_the_start(rig, tmp_path):
+    path = tmp_path / 'timed.yaml'
+    path.write_text(yaml.safe_dump(TIMED_SCENARIO))
+    sim, drive, spin_until = rig([], {'scenario': str(path), 'use_sim_clock': False,
+                                      'output': 'joint_state'},
+                                 joint_state_topic=interfaces.JOINT_STATES.name)
+    assert spin_until(lambda: sum(m.name[0] == 'sway' and not math.isnan(m.position[0])
+                                  for m in drive.joint_states) >= 3)
+    assert drive.clock == []
+
+    def ns(msg):
+        return msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+
+    start = ns(drive.joint_states[0])  # the first tick's readings, t = 0
+    assert start > 10 ** 18  # the system clock
+    angle = [ns(m) - start for m in drive.joint_states
+             if m.name[0] == 'sway' and not math.isnan(m.position[0])]
+    # Plant time on the ROS clock from the first tick: 0.004 + k / 50 s.
+    assert angle[:3] == [4_000_000, 24_000_000, 44_000_000]
