@@ -88,11 +88,12 @@ antisway_controller:
     # sensor stamps its readings).
     # allowed: [0, 1] s
     angle_latency_s: 0.0
-    # Identify an angle latency beyond angle_latency_s from the first start from
-    # rest (the measured angle against the pendulum's known answer to the trolley's
-    # motion); false = trust angle_latency_s.
+    # Identify latencies of the angle and the position readings beyond
+    # angle_latency_s / position_latency_s from the first move (the angle against
+    # the pendulum's known answer to the trolley's motion, the position against the
+    # integrated speed); false = trust the configured latencies.
     # allowed: true or false
-    angle_latency_identification: true
+    latency_identification: true
     # Latency of the trolley-velocity readings.
     # allowed: [0, 1] s
     velocity_latency_s: 0.0

@@ -65,8 +65,8 @@ def test_a_configured_latency_leaves_nothing_to_find():
 
 def test_without_the_identification_a_late_sensor_costs_time():
     # The defect the identification fixes: 60 ms unconfigured, identification off.
-    scenario = late_sensor(0.06, controller={'angle_latency_identification': False})
+    scenario = late_sensor(0.06, controller={'latency_identification': False})
     slow = run_scenario(scenario, AntiSwayController(scenario.controller)).metrics
     found = run_scenario(late_sensor(0.06)).metrics
     assert found.transfer_time_s < slow.transfer_time_s - 1.0
-    assert isinstance(ControllerConfig().angle_latency_identification, bool)
+    assert isinstance(ControllerConfig().latency_identification, bool)

@@ -74,10 +74,11 @@ CONTROLLER_PARAMETERS = (
               'fault: the drive is stopped', 's', 0.0, 10.0, low_open=True, runtime=False),
     ParamSpec('angle_latency_s', 0.0, 'Latency of the sway-angle readings (subtracted from '
               'their stamps; 0 when the sensor stamps its readings)', 's', 0.0, 1.0),
-    ParamSpec('angle_latency_identification', True, 'Identify an angle latency beyond '
-              'angle_latency_s from the first start from rest (the measured angle against '
-              "the pendulum's known answer to the trolley's motion); false = trust "
-              'angle_latency_s'),
+    ParamSpec('latency_identification', True, 'Identify latencies of the angle and the '
+              'position readings beyond angle_latency_s / position_latency_s from the first '
+              "move (the angle against the pendulum's known answer to the trolley's "
+              'motion, the position against the integrated speed); false = trust the '
+              'configured latencies'),
     ParamSpec('velocity_latency_s', 0.0, 'Latency of the trolley-velocity readings', 's',
               0.0, 1.0),
     ParamSpec('position_latency_s', 0.0, 'Latency of the trolley-position readings', 's',
@@ -133,7 +134,7 @@ class ControllerConfig:
     drive_identification: bool = True
     measurement_timeout_s: float = 0.2
     angle_latency_s: float = 0.0
-    angle_latency_identification: bool = True
+    latency_identification: bool = True
     velocity_latency_s: float = 0.0
     position_latency_s: float = 0.0
     cable_latency_s: float = 0.0

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-The sway sensor's latency, identified from the first start.
+The sway sensor's and the position sensor's latencies, identified from the first move.
 
 A camera-type sway sensor delivers its angle 30-100 ms late, and often stamps it on
 arrival: a latency left off the configuration turns every terminal switch of the three
@@ -26,7 +26,8 @@ length), and the measured angle is that answer shifted by the unknown delay.
 the extra delay ``d`` (on top of the configured latency) and the sensor's bias that
 fit the readings best, by a grid search over ``d`` with the bias solved in closed
 form.  The fit is taken only when the sway it saw stands well above the sensor's noise.
-Units: s, rad, m, m/s.
+:class:`PositionLatencyTracker` does the same for a position encoder read late (its
+readings lag the integrated speed by speed x delay).  Units: s, rad, m, m/s.
 """
 
 import math
@@ -34,7 +35,8 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-__all__ = ['LatencyTracker', 'WINDOW_S', 'MAX_EXTRA_S']
+__all__ = ['LatencyTracker', 'PositionLatencyTracker', 'WINDOW_S', 'MAX_EXTRA_S',
+           'POSITION_WINDOW_S', 'MAX_POSITION_EXTRA_S']
 
 #: Readings of the start kept for the fit, s after the first command (at least; half a
 #: time unit tau0 on a long cable, whose answer grows slowly).
@@ -146,3 +148,79 @@ class LatencyTracker:
             shift = 0.5 * (c0 - c2) / denom if denom > 0.0 else 0.0
             return float(delays[k] + max(-1.0, min(1.0, shift)) * _GRID_S)
         return float(delays[k])
+
+
+#: Position readings of the first move kept for the fit, s after its start (at least).
+POSITION_WINDOW_S = 3.0
+#: Largest position latency searched, s.
+MAX_POSITION_EXTRA_S = 0.3
+
+
+class PositionLatencyTracker:
+    """
+    The extra latency of the trolley-position readings.
+
+    A position read ``d`` late at speed v is v d behind: the readings, less the travel
+    the drive model integrates from the commands and the measured speed, are
+    ``c - d v`` with c a constant offset.  Fitted by least squares over the first
+    :data:`POSITION_WINDOW_S` seconds of the first move, once the trolley has been both
+    at rest and at speed (the two columns apart).  ``step(t, travel_m, speed_mps)``
+    every control step: the modelled travel since the previous step and the modelled
+    speed; :meth:`position` with each new reading.
+    """
+
+    def __init__(self):
+        self._t0: Optional[float] = None
+        self._x = 0.0
+        self._track: List[Tuple[float, float, float]] = []  # (t, X, v) at control steps
+        self._rows: List[Tuple[float, float]] = []           # (reading - X, v)
+        self.done = False
+        self.extra_s = 0.0
+
+    def begin(self, t: float) -> None:
+        """Start recording at time t (s), the trolley at rest."""
+        if not self.done and self._t0 is None:
+            self._t0 = t
+
+    def cancel(self) -> None:
+        """Drop the recording."""
+        self._t0 = None
+        self._x = 0.0
+        self._track, self._rows = [], []
+
+    def step(self, t: float, travel_m: float, speed_mps: float) -> None:
+        """Advance the modelled position by ``travel_m`` (m) to time t (s)."""
+        if self._t0 is None:
+            return
+        self._x += travel_m
+        self._track.append((t, self._x, speed_mps))
+
+    def position(self, t: float, value_m: float) -> None:
+        """Take a position reading measured at t (s)."""
+        if self._t0 is None or len(self._track) < 2 or t < self._track[0][0]:
+            return
+        ts, xs, vs = (np.array(c) for c in zip(*self._track[-50:]))
+        if t > ts[-1]:
+            return
+        self._rows.append((value_m - float(np.interp(t, ts, xs)),
+                           float(np.interp(t, ts, vs))))
+
+    def update(self, t: float, v_level_mps: float) -> Optional[float]:
+        """Return the extra latency, s, once the window is over and the fit is good."""
+        if self._t0 is None or self.done or t < self._t0 + POSITION_WINDOW_S:
+            return None
+        rows = np.array(self._rows) if self._rows else np.empty((0, 2))
+        self.cancel()
+        if len(rows) < 10:
+            return None
+        speeds = rows[:, 1]
+        if np.max(np.abs(speeds)) - np.min(np.abs(speeds)) < 0.5 * v_level_mps:
+            return None  # no rest-and-speed contrast: try again on a later move
+        self.done = True
+        design = np.column_stack([np.ones(len(rows)), -speeds])
+        (_, extra), *_ = np.linalg.lstsq(design, rows[:, 0], rcond=None)
+        extra = float(extra)
+        if not 0.0 < extra <= MAX_POSITION_EXTRA_S:
+            return None
+        self.extra_s = extra
+        return extra

@@ -51,7 +51,7 @@ from .config import ControllerConfig
 from .drive import Drive, DriveModel
 from .errors import ParameterError
 from .estimator import Estimate, Estimator
-from .latency_tracker import LatencyTracker
+from .latency_tracker import LatencyTracker, PositionLatencyTracker
 from .modes import (ControlOutput, ERROR, Health, Mode, ModeMachine, OK, STATE_FIELDS,
                     WARN)
 from .motion_plan import CraneState, MotionPlan, Planner, PlanRequest
@@ -169,9 +169,11 @@ class AntiSwayController:
         old = self._config
         self._config = config
         self._next_config = None
-        if (old.angle_latency_s, old.angle_latency_identification) != (
-                config.angle_latency_s, config.angle_latency_identification):
+        if (old.angle_latency_s, old.position_latency_s, old.latency_identification) != (
+                config.angle_latency_s, config.position_latency_s,
+                config.latency_identification):
             self._latency = LatencyTracker(config.g_mps2)
+            self._position_latency = PositionLatencyTracker()
         self._gate.reconfigure(*self._gate_settings())
         self._strategy = self._make_strategy(config)
         self._regulator = TerminalRegulator(config.g_mps2, config.v_max_mps)
@@ -189,6 +191,8 @@ class AntiSwayController:
         limits, latencies, timeout = gate_settings(self._config)
         for name in ('sway_angle_rad', 'sway_rate_radps'):
             latencies[name] = latencies.get(name, 0.0) + self._latency.extra_s
+        latencies['trolley_position_m'] = (latencies.get('trolley_position_m', 0.0)
+                                           + self._position_latency.extra_s)
         return limits, latencies, timeout
 
     @property
@@ -196,8 +200,14 @@ class AntiSwayController:
         """Return the angle latency identified beyond ``angle_latency_s``, s (0: none)."""
         return self._latency.extra_s
 
+    @property
+    def identified_position_latency_s(self) -> float:
+        """Return the position latency identified beyond ``position_latency_s``, s."""
+        return self._position_latency.extra_s
+
     def _track_latency(self, readings, est: Estimate, t: float) -> None:
         """Feed the latency identification; apply its result once it is there."""
+        self._track_position_latency(readings['trolley_position_m'], t)
         lt = self._latency
         if lt.done:
             return
@@ -219,6 +229,26 @@ class AntiSwayController:
         self._note(f'angle readings {extra * 1000:.0f} ms later than configured '
                    f'(angle_latency_s {self._config.angle_latency_s:g} s): compensated')
 
+    def _track_position_latency(self, position, t: float) -> None:
+        pt = self._position_latency
+        before, self._latency_t = self._latency_t, t
+        if pt.done:
+            return
+        tracker = self._estimator.tracker
+        if before is not None and t > before:
+            pt.step(t, tracker.travel(before, t), tracker.state_at(t)[2])
+        if position.new:
+            pt.position(position.measured_s, position.value)
+        extra = pt.update(t, self._config.v_max_mps)
+        if extra is None:
+            return
+        if extra < LATENCY_MIN_S:
+            pt.extra_s = 0.0
+            return
+        self._gate.reconfigure(*self._gate_settings())
+        self._note(f'position readings {extra * 1000:.0f} ms later than configured '
+                   f'(position_latency_s {self._config.position_latency_s:g} s): compensated')
+
     @staticmethod
     def _make_strategy(config: ControllerConfig) -> ThreePhase:
         return ThreePhase(config) if config.drive_compensation else PaperRelay(config)
@@ -234,6 +264,8 @@ class AntiSwayController:
         """Forget all state: no target, no fault, estimation restarted, identification too."""
         cfg = self._config
         self._latency = LatencyTracker(cfg.g_mps2)
+        self._position_latency = PositionLatencyTracker()
+        self._latency_t: Optional[float] = None
         self._gate = SampleGate(*self._gate_settings())
         self._estimator = self._make_estimator(cfg)
         self._strategy = self._make_strategy(cfg)
@@ -955,7 +987,9 @@ class AntiSwayController:
         self._move = Move(target, direction, level, started_s=t, budget_s=budget,
                           corrections=corrections)
         self._move.extra['planned'] = planned or self._plans_move(est)
-        if (cfg.angle_latency_identification and cfg.drive_compensation
+        if cfg.latency_identification and cfg.drive_compensation:
+            self._position_latency.begin(t)
+        if (cfg.latency_identification and cfg.drive_compensation
                 and not est.pendulum.rigged and abs(est.velocity_mps) < 0.01 * cfg.v_max_mps
                 and est.sway_amplitude_m < max(2.0 * cfg.dead_zone_sway_m,
                                                0.002 * est.pendulum_length_m)):
