@@ -1,0 +1,238 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The law stays safe over issue 8's ranges: no exception, no absurd command, no false "settled".
+
+Closed loop with the nonlinear plant (:mod:`antisway_ros.core.simulator`, or a loop here
+where the clock itself must misbehave).  Each test is one of issue 8's defects:
+
+* a sweep over the ranges (acceleration 0.05-20 m/s^2, lag 0-1 s, jerk 2-50 m/s^3 and
+  none, Vmax 0.25-3 m/s, cable 0.5-50 m, angle latency 0-100 ms) with absurd single
+  readings in every run: a finite command within +-Vmax, and ``settled`` only within
+  10 mm with at most 20 mm of sway;
+* the ZeroDivisionError of the old switch lines (acceleration <= 0.47 m/s^2, 2 m/s on a
+  cable <= 0.9 m);
+* an absurd reading is counted and never reaches the law: the run is the run without
+  it (quiet sensors, so nothing else differs);
+* the trolley never passes the rail's end on its own motion;
+* a clock that jumps mid-move brakes and re-plans, never holds a frozen command, and
+  does not pass the target;
+* hoisting during braking lands within 10 mm.
+"""
+
+import math
+
+from antisway_ros.core.config import ControllerConfig
+from antisway_ros.core.law import AntiSwayController, Mode
+from antisway_ros.core.metrics import sway_amplitude
+from antisway_ros.core.plant import GantryPlant, PlantConfig, SensorModel
+from antisway_ros.core.sample import Reading, Sample
+from antisway_ros.core.scenario import Scenario
+from antisway_ros.core.simulator import run_closed_loop, run_scenario
+import numpy as np
+import pytest
+
+#: Absurd single readings of issue 8 (time s, measurement, value).
+GLITCHES = [(1.0, 'sway_angle_rad', 1.0e308), (2.0, 'trolley_velocity_mps', 1.0e9),
+            (3.0, 'trolley_position_m', 1.0e6), (4.0, 'sway_angle_rad', 3.0),
+            (5.0, 'trolley_velocity_mps', 1.0e308), (6.0, 'cable_length_m', math.nan)]
+QUIET = {'angle_noise_rad': 0.0, 'velocity_noise_mps': 0.0, 'position_noise_m': 0.0,
+         'cable_length_noise_m': 0.0}
+
+
+def scenario(*, drive, cable_m=10.0, v_max=1.0, latency_s=0.0, distance=3.0,
+             duration_s=12.0, glitches=(), sensors=None, controller=None, plant=None,
+             start_m=0.0, seed=3):
+    """A move from ``start_m`` to ``start_m + distance`` at t = 0.2 s on the crane given."""
+    return Scenario.from_dict({
+        'duration_s': duration_s, 'seed': seed,
+        'targets': [{'time_s': 0.2, 'position_m': start_m + distance}],
+        'plant': {'cable_length_m': cable_m, 'trolley_position_m': start_m,
+                  'drive': {'velocity_limit_mps': 5.0, **drive},
+                  'sensors': {**(sensors or {}), 'sway_angle_rad': {'latency_s': latency_s}},
+                  'glitches': [{'time_s': t, 'measurement': m, 'value': v}
+                               for t, m, v in glitches],
+                  **(plant or {})},
+        'controller': {'v_max_mps': v_max, 'angle_latency_s': latency_s,
+                       'cable_min_m': min(0.5, 0.6 * cable_m),
+                       'cable_max_m': max(50.0, 1.5 * cable_m), **(controller or {})}})
+
+
+def assert_commands_sane(series, v_max):
+    command = series.command_mps
+    assert np.all(np.isfinite(command))
+    assert np.max(np.abs(command)) <= v_max * (1.0 + 1e-12)
+
+
+def assert_settled_only_when_settled(series):
+    said = series.mode == 'settled'
+    off = np.abs(series.trolley_position_m - series.target_position_m) > 0.01
+    swinging = sway_amplitude(series) > 0.02
+    bad = np.nonzero(said & (off | swinging))[0]
+    assert len(bad) == 0, (f'settled at t = {series.t[bad[0]]:.2f} s with '
+                           f'{(series.trolley_position_m - series.target_position_m)[bad[0]]:+.3f}'
+                           f' m and {sway_amplitude(series)[bad[0]]:.3f} m of sway')
+
+
+#: The sweep: (drive, cable m, Vmax m/s, angle latency s, distance m, duration s), each
+#: range's ends at least once, several at a time.
+SWEEP = [
+    ({'accel_limit_mps2': 0.05, 'lag_s': 0.0}, 10.0, 1.0, 0.0, 1.0, 12.0),
+    ({'accel_limit_mps2': 20.0, 'lag_s': 0.0}, 0.5, 3.0, 0.0, 3.0, 8.0),
+    ({'accel_limit_mps2': 3.0, 'lag_s': 1.0}, 10.0, 1.0, 0.1, 3.0, 12.0),
+    ({'accel_limit_mps2': 3.0, 'lag_s': 0.05, 'jerk_limit_mps3': 2.0}, 10.0, 1.0, 0.0, 3.0, 12.0),
+    ({'accel_limit_mps2': 10.0, 'lag_s': 0.0, 'jerk_limit_mps3': 50.0}, 50.0, 0.25, 0.0, 2.0,
+     12.0),
+    ({'accel_limit_mps2': 3.0, 'lag_s': 0.05}, 0.9, 2.0, 0.0, 3.0, 8.0),
+    ({'accel_limit_mps2': 1.0, 'lag_s': 0.3, 'jerk_limit_mps3': 20.0}, 2.0, 0.5, 0.05, 2.0, 10.0),
+    ({'accel_limit_mps2': 0.47, 'lag_s': 0.05}, 10.0, 1.0, 0.0, 3.0, 10.0),
+    ({'accel_limit_mps2': 5.0, 'lag_s': 0.1}, 20.0, 1.5, 0.1, 5.0, 10.0),
+]
+
+
+@pytest.mark.parametrize('drive, cable_m, v_max, latency_s, distance, duration_s', SWEEP)
+def test_no_exception_and_no_false_settled_anywhere_in_the_ranges(
+        drive, cable_m, v_max, latency_s, distance, duration_s):
+    s = scenario(drive=drive, cable_m=cable_m, v_max=v_max, latency_s=latency_s,
+                 distance=distance, duration_s=duration_s, glitches=GLITCHES)
+    record = run_scenario(s)
+    assert_commands_sane(record.series, v_max)
+    assert_settled_only_when_settled(record.series)
+    assert record.rejected_commands == 0
+
+
+@pytest.mark.parametrize('drive, cable_m, v_max, distance, duration_s', [
+    ({'accel_limit_mps2': 0.47}, 10.0, 1.0, 3.0, 16.0),
+    ({'accel_limit_mps2': 0.3}, 10.0, 1.0, 3.0, 16.0),
+    ({'accel_limit_mps2': 3.0}, 0.9, 2.0, 3.0, 8.0),
+    ({'accel_limit_mps2': 3.0}, 0.6, 2.0, 3.0, 8.0),
+])
+def test_the_old_division_by_zero_cases_settle(drive, cable_m, v_max, distance, duration_s):
+    # Issue 8: ZeroDivisionError in SwitchLine.__post_init__ for these drives and cables.
+    record = run_scenario(scenario(drive=drive, cable_m=cable_m, v_max=v_max,
+                                   distance=distance, duration_s=duration_s))
+    assert_commands_sane(record.series, v_max)
+    assert record.metrics.settled
+    assert record.metrics.position_error_m <= 0.01
+    assert_settled_only_when_settled(record.series)
+
+
+def test_an_absurd_reading_is_counted_and_never_reaches_the_law():
+    runs = []
+    for glitches in ((), GLITCHES):
+        s = scenario(drive={}, distance=8.0, duration_s=16.0, glitches=glitches,
+                     sensors=QUIET)
+        law = AntiSwayController(s.controller)
+        runs.append((run_closed_loop(s.plant, law, s.targets, s.duration_s, s.seed,
+                                     v_max_mps=1.0), law))
+    (clean, _), (glitched, law) = runs
+    counts = dict(law.health().values)
+    expected = {}
+    for _, name, _ in GLITCHES:
+        expected[name] = expected.get(name, 0) + 1
+    for name, n in expected.items():
+        assert counts[f'rejected {name}'] == str(n)
+    # Had one reached the estimator, the move would differ by far more than a held
+    # reading's 10 ms of age does.
+    assert np.max(np.abs(glitched.series.trolley_position_m
+                         - clean.series.trolley_position_m)) < 0.001
+    assert glitched.metrics.settled
+    assert glitched.metrics.transfer_time_s == pytest.approx(clean.metrics.transfer_time_s,
+                                                             abs=0.05)
+
+
+@pytest.mark.parametrize('start_m, target_m', [(0.0, 20.0), (20.0, 0.0)])
+def test_the_trolley_never_passes_the_rail_end(start_m, target_m):
+    # The rail is [0, 20] m and the target at its end; the drive is slower than the
+    # controller is told (1.2 m/s^2 and 0.15 s against 3 m/s^2 and 0.05 s), so the
+    # braking the law first plans comes too late, and a position reading of 1e6 m
+    # arrives during the braking.
+    s = scenario(drive={'accel_limit_mps2': 1.2, 'lag_s': 0.15}, start_m=start_m,
+                 distance=target_m - start_m, duration_s=32.0,
+                 glitches=[(19.0, 'trolley_position_m', 1.0e6)],
+                 controller={'rail_min_m': 0.0, 'rail_max_m': 20.0,
+                             'drive_accel_limit_mps2': 3.0, 'drive_lag_s': 0.05})
+    record = run_scenario(s)
+    x = record.series.trolley_position_m
+    assert np.min(x) >= 0.0 and np.max(x) <= 20.0
+    assert record.metrics.settled
+    assert record.metrics.position_error_m <= 0.01
+
+
+class ClockLoop:
+    """The law on the plant with readings stamped on a law clock the test may jump."""
+
+    PERIOD = 0.01
+
+    def __init__(self):
+        self.law = AntiSwayController(ControllerConfig())
+        self.plant = GantryPlant(PlantConfig(sensors=SensorModel(**QUIET)), seed=0)
+        self.offset = 0.0   # law clock - plant clock, s
+        self.commands, self.positions = [], []
+
+    def run(self, seconds):
+        for _ in range(int(round(seconds / self.PERIOD))):
+            t = self.plant.state.t + self.offset
+            m = self.plant.measure()
+            sample = Sample(**{name: Reading(getattr(m, name), t)
+                               for name in ('sway_angle_rad', 'trolley_velocity_mps',
+                                            'trolley_position_m', 'cable_length_m')})
+            out = self.law.step(sample, t)
+            self.commands.append(out.velocity_command_mps)
+            self.plant.advance(out.velocity_command_mps, self.PERIOD)
+            self.positions.append(self.plant.state.trolley_position_m)
+        return self.law.mode
+
+
+@pytest.mark.parametrize('jump_s', [-30.0, -0.5, 0.5, 30.0])
+@pytest.mark.parametrize('when_s', [8.0, 20.0])
+def test_a_clock_jump_mid_move_brakes_and_replans_without_passing_the_target(jump_s, when_s):
+    # 8 s: in the cruise; 20 s: in the braking of the 20 m move.
+    loop = ClockLoop()
+    loop.law.set_target(20.0)
+    loop.run(when_s)
+    before = loop.law.mode
+    assert before in (Mode.CRUISE, Mode.BRAKING, Mode.PLANNED)
+    held = loop.commands[-1]
+    loop.offset += jump_s
+    k = len(loop.commands)
+    loop.run(30.0)
+    after = np.array(loop.commands[k:])
+    # Never frozen: within 0.5 s the command leaves the level it held.
+    assert np.any(after[:50] != held)
+    assert any('clock' in e for e in loop.law.events)
+    assert max(loop.positions) <= 20.0 + 0.01
+    assert loop.law.mode is Mode.SETTLED
+    assert loop.plant.state.trolley_position_m == pytest.approx(20.0, abs=0.01)
+
+
+@pytest.mark.parametrize('to_m', [7.0, 13.0])
+def test_hoisting_during_braking_lands_within_ten_millimetres(to_m):
+    # Issue 8: hoisting 10 m -> 7 m at 1 m/s during the braking landed 34-53 mm off with
+    # up to 51 mm of sway.  The first stop is judged: when the law's braking or plan
+    # ends, the trolley at rest.
+    s = scenario(drive={'velocity_limit_mps': 2.5}, distance=20.0, duration_s=30.0,
+                 plant={'hoist': [{'start_s': 19.5, 'to_m': to_m, 'speed_mps': 1.0}]},
+                 seed=2)
+    record = run_scenario(s)
+    series = record.series
+    moving = np.isin(series.mode, ('start', 'cruise', 'braking', 'planned'))
+    k_end = int(np.argmax(~moving & (series.t > 1.0)))
+    assert series.t[k_end] > 19.5  # the hoisting did overlap the braking
+    still = np.nonzero(np.abs(series.trolley_velocity_mps[k_end:]) <= 0.001)[0]
+    k = k_end + int(still[0])
+    assert abs(series.trolley_position_m[k] - 20.0) <= 0.01
+    assert sway_amplitude(series)[k] <= 0.02
+    assert record.metrics.settled
+    assert record.metrics.position_error_m <= 0.01

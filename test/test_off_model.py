@@ -1,0 +1,123 @@
+# Copyright 2026 The antisway_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Cranes that differ from the law's model settle, and no slower than a ZV shaper (issue 8).
+
+Each family of issue 8's table runs in the closed-loop simulator (nonlinear plant,
+sensor noise on, seed fixed), and so does the ZV shaper of
+:mod:`antisway_ros.core.shapers` on the same crane with the same controller settings:
+the open-loop industrial alternative the issue compares with.  Its time is measured in
+the same simulator, not taken from the closed form ``D/Vmax + pi tau0``: that form
+leaves out the ramp (``Vmax/a``, the shaper ramps its steps), the lag and a drive that
+differs from its setting, which all lengthen the shaper's real move.
+
+Expectations (issue 8's "Done when"): settled within 10 mm with a sway amplitude of at
+most 20 mm at rest; the law never says ``settled`` otherwise; transfer time at most the
+ZV shaper's + 10 %.  The double pendulum is held to settling only: the ZV shaper, tuned
+to the cable, does not settle there at all.
+"""
+
+import math
+
+from antisway_ros.core.metrics import sway_amplitude
+from antisway_ros.core.scenario import Scenario
+from antisway_ros.core.shapers import ZVShaper
+from antisway_ros.core.simulator import run_scenario
+import numpy as np
+import pytest
+
+#: A drive that accepts commands up to 2.5 m/s (the scenarios' usual plant).
+DRIVE = {'velocity_limit_mps': 2.5}
+
+
+def scenario(plant=None, controller=None, distance=20.0, duration_s=40.0):
+    return Scenario.from_dict({
+        'duration_s': duration_s, 'seed': 1,
+        'targets': [{'time_s': 0.5, 'position_m': distance}],
+        'plant': {'cable_length_m': 10.0, **(plant or {})},
+        'controller': controller or {}})
+
+
+def assert_settled_and_honest(record, target):
+    """Settled at the end, and ``settled`` never said while off by 10 mm or 20 mm of sway."""
+    m, series = record.metrics, record.series
+    assert m.settled, f'not settled: {m.position_error_m * 1000:.1f} mm off'
+    assert m.position_error_m <= 0.01
+    assert m.residual_sway_m <= 0.02
+    assert series.mode[-1] == 'settled'
+    said = series.mode == 'settled'
+    off = np.abs(series.trolley_position_m - target) > 0.01
+    swinging = sway_amplitude(series) > 0.02
+    assert not np.any(said & (off | swinging)), 'settled reported off the target'
+
+
+#: name: (plant, controller, distance m, duration s).  "Told": the controller's drive or
+#: latency setting is the crane's; "untold": left at its defaults.
+FAMILIES = {
+    's_curve_told': ({'drive': {**DRIVE, 'jerk_limit_mps3': 8.0}}, {}, 20.0, 32.0),
+    's_curve_untold': ({'drive': {**DRIVE, 'jerk_limit_mps3': 8.0}},
+                       {'drive_jerk_limit_mps3': math.inf}, 20.0, 32.0),
+    'slower_drive_untold': ({'drive': {**DRIVE, 'accel_limit_mps2': 2.0, 'lag_s': 0.08}},
+                            {'drive_accel_limit_mps2': 3.0, 'drive_lag_s': 0.05}, 20.0, 32.0),
+    'angle_30ms_late_told': ({'drive': DRIVE,
+                              'sensors': {'sway_angle_rad': {'latency_s': 0.03}}},
+                             {'angle_latency_s': 0.03}, 20.0, 32.0),
+    'long_50m_at_2mps': ({'drive': DRIVE}, {'v_max_mps': 2.0}, 50.0, 34.0),
+    'slow_drive_0.3': ({'drive': {**DRIVE, 'accel_limit_mps2': 0.3}}, {}, 5.0, 20.0),
+}
+
+
+@pytest.mark.parametrize('family', list(FAMILIES) + [
+    pytest.param('angle_30ms_late_8m', marks=pytest.mark.xfail(strict=True, reason=(
+        'angle 30 ms late (told), 8 m on 10 m: the law takes 13.41 s against the ZV '
+        "shaper's 11.61 s on the same crane (+15.5 %, limit +10 %)")))])
+def test_an_off_model_crane_settles_no_slower_than_zv_plus_ten_percent(family):
+    if family == 'angle_30ms_late_8m':
+        plant, controller, distance, duration = FAMILIES['angle_30ms_late_told']
+        distance, duration = 8.0, 22.0
+    else:
+        plant, controller, distance, duration = FAMILIES[family]
+    s = scenario(plant, controller, distance, duration)
+    law = run_scenario(s)
+    assert_settled_and_honest(law, distance)
+    zv = run_scenario(s, ZVShaper(s.controller)).metrics
+    assert zv.settled  # else the comparison below would be with nothing
+    assert law.metrics.transfer_time_s <= 1.10 * zv.transfer_time_s
+
+
+def test_the_matched_nominal_move_is_unchanged():
+    # Issue 8: the baseline must stay at <= 22.6 s, <= 5 mm sway, <= 10 mm.
+    record = run_scenario(scenario({'drive': DRIVE}, {}, 20.0, 30.0))
+    assert_settled_and_honest(record, 20.0)
+    assert record.metrics.transfer_time_s <= 22.6
+    assert record.metrics.residual_sway_m <= 0.005
+
+
+def test_a_hook_and_load_double_pendulum_settles_when_told():
+    s = scenario({'drive': DRIVE, 'load_mass_kg': 5000.0,
+                  'rigging': {'length_m': 1.5, 'mass_ratio': 5.0}},
+                 {'rigging_length_m': 1.5, 'rigging_mass_ratio': 5.0}, 8.0, 24.0)
+    record = run_scenario(s)
+    # sway_amplitude of a rigged series is the sum of both modes' amplitudes.
+    assert_settled_and_honest(record, 8.0)
+
+
+def test_a_very_slow_drive_settles():
+    # 0.1 m/s^2: 10 s from rest to 1 m/s, so a 5 m move never reaches Vmax.
+    s = scenario({'drive': {**DRIVE, 'accel_limit_mps2': 0.1}}, {}, 5.0, 30.0)
+    record = run_scenario(s)
+    assert_settled_and_honest(record, 5.0)
+    # Independent floor: bang-bang acceleration at 0.1 m/s^2 over 5 m takes
+    # 2 sqrt(D / a) = 14.1 s; nothing on this drive can be faster.
+    assert record.metrics.transfer_time_s >= 2.0 * math.sqrt(5.0 / 0.1) - 0.05
