@@ -32,10 +32,10 @@ The planned minimum-time motion (issue 11) against independent expectations.
   that plans while the control step does not.
 """
 
+from concurrent import futures
 import functools
 import math
 import threading
-import time
 
 from antisway_ros.core.config import ControllerConfig
 from antisway_ros.core.drive import Drive
@@ -52,8 +52,6 @@ import pytest
 from scipy.integrate import solve_ivp
 
 PERIOD = 0.01
-#: Sim time over wall time, at most, of the thread-planning run.
-PACE = 3.0
 #: Extra time of the three-phase motion on the ideal drive, in tau0 (THEORY section 4).
 THREE_PHASE_EXTRA = 4.0 * math.acos(7.0 / 8.0)
 
@@ -323,19 +321,21 @@ def test_inline_planning_is_deterministic():
 
 
 def test_a_worker_thread_plans_and_the_step_never_computes_a_plan():
-    # A worker plans in wall time, the simulation runs in sim time: unpaced it runs
-    # ten times faster than the crane would, and every plan would come too late.  Paced
-    # to at most three times real time, a plan is late only on a machine ten times
-    # slower than this one's worst.
-    s = scenario(10.0, 5.0, 1.0, 18.0, strategy='minimum_time')
+    # A worker plans in wall time, the simulation runs in sim time, ten times faster
+    # than the crane: every plan would come too late (and the law run the three phases,
+    # as it should).  So between two samples the test lets an outstanding computation
+    # finish (the planner's future: no public handle), as a worker infinitely faster
+    # than the crane would; the control steps themselves never wait.
+    s = scenario(4.0, 5.0, 1.0, 10.0, strategy='minimum_time')
     law = AntiSwayController(s.controller, planning='thread')
-    in_step, workers, began = [], [], []
+    in_step, workers = [], []
 
     def on_sample(t, state, out):
-        began.append(time.perf_counter()) if not began else None
-        time.sleep(max(0.0, t / PACE - (time.perf_counter() - began[0])))
         in_step.append(law.planning_in_step_s)
         workers.append(any(th.name.startswith('antisway_plan') for th in threading.enumerate()))
+        future = law._planner._future
+        if future is not None:
+            futures.wait([future])
     try:
         record = run_scenario_with(s, law, on_sample)
     finally:
@@ -345,3 +345,5 @@ def test_a_worker_thread_plans_and_the_step_never_computes_a_plan():
     assert max(in_step) == 0.0
     assert_settled(record.metrics)
     assert 'planned' in set(record.series.mode)
+    limit = t_star(4.0, 5.0, 1.0)
+    assert record.metrics.transfer_time_s <= limit + max(0.02 * limit, 0.1)
