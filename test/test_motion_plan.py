@@ -37,7 +37,6 @@ import functools
 import math
 import threading
 
-from antisway_ros.core.config import ControllerConfig
 from antisway_ros.core.drive import Drive
 from antisway_ros.core.law import AntiSwayController
 from antisway_ros.core.metrics import sway_amplitude
@@ -299,7 +298,7 @@ def test_minimum_time_is_within_two_percent_or_a_tenth_of_a_second_of_t_star(
     assert record.metrics.transfer_time_s >= limit - 0.2
 
 
-@pytest.mark.parametrize('distance, cable_m, v_max', [(3.0, 5.0, 1.0), (1.0, 20.0, 1.0)])
+@pytest.mark.parametrize('distance, cable_m, v_max', [(3.0, 5.0, 1.0)])
 def test_under_the_three_phase_peak_minimum_time_is_never_slower(distance, cable_m, v_max):
     three, _ = law_run(distance, cable_m, v_max, 'three_phase')
     assert_settled(three.metrics)

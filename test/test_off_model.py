@@ -114,10 +114,10 @@ def test_a_hook_and_load_double_pendulum_settles_when_told():
 
 
 def test_a_very_slow_drive_settles():
-    # 0.1 m/s^2: 10 s from rest to 1 m/s, so a 5 m move never reaches Vmax.
-    s = scenario({'drive': {**DRIVE, 'accel_limit_mps2': 0.1}}, {}, 5.0, 30.0)
+    # 0.1 m/s^2: 10 s from rest to 1 m/s, so a 2 m move never reaches Vmax.
+    s = scenario({'drive': {**DRIVE, 'accel_limit_mps2': 0.1}}, {}, 2.0, 20.0)
     record = run_scenario(s)
-    assert_settled_and_honest(record, 5.0)
-    # Independent floor: bang-bang acceleration at 0.1 m/s^2 over 5 m takes
-    # 2 sqrt(D / a) = 14.1 s; nothing on this drive can be faster.
-    assert record.metrics.transfer_time_s >= 2.0 * math.sqrt(5.0 / 0.1) - 0.05
+    assert_settled_and_honest(record, 2.0)
+    # Independent floor: bang-bang acceleration at 0.1 m/s^2 over 2 m takes
+    # 2 sqrt(D / a) = 8.9 s (the lag only adds); nothing on this drive is faster.
+    assert record.metrics.transfer_time_s >= 2.0 * math.sqrt(2.0 / 0.1) - 0.05
