@@ -252,3 +252,27 @@ def test_hoisting_during_braking_lands_within_ten_millimetres(to_m):
     assert sway_amplitude(series)[k] <= 0.02
     assert record.metrics.settled
     assert record.metrics.position_error_m <= 0.01
+
+
+class TooManyPlans(Exception):
+    """The law asked for more plans than a move may need (the run stops there)."""
+
+
+@pytest.mark.xfail(strict=True, raises=TooManyPlans, reason=(
+    'S-curve 2 m/s^3 (3 m/s^2, 50 ms), angle 50 ms late (told), 3 m on 5 m: re-planned '
+    'every 0.3 s ("off the plan by 1 mm and 5-8 mm of sway"), 12 plans in the first '
+    '4.3 s of sim time, each 0.6-17 s of wall time inline'))
+def test_a_late_sensor_on_an_s_curve_drive_does_not_replan_without_end():
+    # Each plan is a fresh minimum-time LP; a real-time worker that needs seconds per
+    # plan never delivers one if the law asks again every 0.3 s.  A move needs its plan,
+    # a re-plan or two for drift, and the regulator: four is plenty.
+    s = scenario(drive={'accel_limit_mps2': 3.0, 'lag_s': 0.05, 'jerk_limit_mps3': 2.0},
+                 cable_m=5.0, latency_s=0.05, distance=3.0, duration_s=15.0)
+    law = AntiSwayController(s.controller)
+
+    def on_sample(t, state, out):
+        if len(law.plan_times_s) > 4:
+            raise TooManyPlans(f'{len(law.plan_times_s)} plans by t = {t:.2f} s')
+    record = run_closed_loop(s.plant, law, s.targets, s.duration_s, s.seed, v_max_mps=1.0,
+                             on_sample=on_sample)
+    assert record.metrics.settled
