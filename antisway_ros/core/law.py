@@ -387,7 +387,13 @@ class AntiSwayController:
 
     def _note(self, text: str) -> None:
         t = self._t_prev if self._t_prev is not None else math.nan
-        self._notes = (self._notes + [f't = {t:.2f} s: {text}'])[-8:]
+        notes = self._notes
+        kind = text.split(':', 1)[0]
+        if notes and notes[-1].split(': ', 1)[1].split(':', 1)[0] == kind:
+            # The same kind again (a drive fit renewed step after step): the newer one
+            # replaces it, so the few kept events are not all one kind.
+            notes = notes[:-1]
+        self._notes = (notes + [f't = {t:.2f} s: {text}'])[-8:]
 
     @property
     def events(self) -> Tuple[str, ...]:
