@@ -21,7 +21,8 @@ so ``--ros-args -r __ns:=/crane1`` moves a whole crane.
 
 from dataclasses import dataclass
 
-__all__ = ['QosSpec', 'TopicSpec', 'SENSOR_QOS', 'COMMAND_QOS', 'LATCHED_QOS', 'STATE_QOS',
+__all__ = ['QosSpec', 'TopicSpec', 'SENSOR_QOS', 'COMMAND_QOS', 'TARGET_QOS', 'LATCHED_QOS',
+           'STATE_QOS',
            'SWAY_ANGLE', 'TROLLEY_VELOCITY', 'TROLLEY_POSITION', 'CABLE_LENGTH',
            'VELOCITY_COMMAND', 'TARGET_POSITION', 'CONTROLLER_STATE', 'CONTROLLER_MODE',
            'DIAGNOSTICS', 'TRUE_STATE', 'MARKERS', 'CLOCK', 'MEASUREMENT_TOPICS',
@@ -41,7 +42,10 @@ class QosSpec:
 SENSOR_QOS = QosSpec(reliable=False, transient_local=False, depth=5)
 #: The drive command: every command must arrive, and only the newest matters.
 COMMAND_QOS = QosSpec(reliable=True, transient_local=False, depth=1)
-#: Set-points and mode: a late joiner must get the last value (latched).
+#: Motion requests (targets): every one must arrive, but never a stale one: a target
+#: latched from before a restart must not start a move, so volatile.
+TARGET_QOS = QosSpec(reliable=True, transient_local=False, depth=1)
+#: The mode: a late joiner must get the last value (latched).
 LATCHED_QOS = QosSpec(reliable=True, transient_local=True, depth=1)
 #: Per-cycle internal state, markers and diagnostics: reliable, a short queue.
 STATE_QOS = QosSpec(reliable=True, transient_local=False, depth=10)
@@ -72,7 +76,8 @@ TRUE_STATE = TopicSpec('gantry/true_state', 'sensor_msgs/msg/JointState',
 MARKERS = TopicSpec('gantry/markers', 'visualization_msgs/msg/MarkerArray',
                     'trolley, cable and load in frame "world"', STATE_QOS)
 TARGET_POSITION = TopicSpec('antisway/target_position', 'std_msgs/msg/Float64',
-                            'm, trolley target on the rail', LATCHED_QOS)
+                            'm, trolley target on the rail (taken only while the controller is '
+                            'active)', TARGET_QOS)
 CONTROLLER_STATE = TopicSpec('antisway/state', 'std_msgs/msg/Float64MultiArray',
                              'every step, in order: mode_code, psi, phi (decision phase point, '
                              'move frame, dimensionless), switch_line_phi, braking_point_m, '

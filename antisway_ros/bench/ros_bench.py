@@ -86,6 +86,9 @@ def _node_classes():
         def __init__(self, publisher, node):
             self._publisher, self._node = publisher, node
 
+        def __getattr__(self, name):
+            return getattr(self._publisher, name)
+
         def publish(self, msg) -> None:
             self._publisher.publish(msg)
             node = self._node
@@ -100,12 +103,12 @@ def _node_classes():
             super().__init__(**kwargs)
             self.latency_ns: List[int] = []
             self.arrival_ns: Optional[int] = None
-            self._command_pub = _TimedPublisher(self._command_pub, self)
+            self._output.publisher = _TimedPublisher(self._output.publisher, self)
 
-        def _on_measurement(self, index, msg) -> None:
-            # The last reading before a publication is the one that completed the sample.
+        def _on_reading(self) -> None:
+            # The last reading before a publication is the one that completed the tick.
             self.arrival_ns = time.monotonic_ns()
-            super()._on_measurement(index, msg)
+            super()._on_reading()
 
     class TimedSimGantryNode(SimGantryNode):
         """The simulated gantry, noting sample publication and command arrival times."""
@@ -138,9 +141,11 @@ def _controller_overrides(scenario_path: str) -> list:
     from ..core.config import CONTROLLER_PARAMETERS
     from ..core.scenario import Scenario
 
-    config = Scenario.load(scenario_path).controller.as_dict()
+    scenario = Scenario.load(scenario_path)
+    config = scenario.controller.as_dict()
     defaults = {s.name: s.default for s in CONTROLLER_PARAMETERS}
-    return [Parameter('use_sim_time', value=True)] + [
+    return [Parameter('use_sim_time', value=True), Parameter('autostart', value=True),
+            Parameter('control_rate_hz', value=float(scenario.plant.sensors.rate_hz))] + [
         Parameter(name, value=value) for name, value in config.items()
         if value != defaults[name]]
 
@@ -153,17 +158,17 @@ def _sim_overrides(scenario_path: str) -> list:
 
 
 def _target_node(ctx, position_m: float):
-    """Return a node that has published the target once (latched)."""
+    """Return a node that publishes the target once the controller listens (volatile)."""
     from rclpy.node import Node
     from std_msgs.msg import Float64
 
     from .. import interfaces
-    from ..nodes.ros_common import qos_profile
+    from ..nodes.ros_common import publish_when_matched, qos_profile
 
     node = Node('bench_target', context=ctx)
     publisher = node.create_publisher(Float64, interfaces.TARGET_POSITION.name,
                                       qos_profile(interfaces.TARGET_POSITION.qos))
-    publisher.publish(Float64(data=float(position_m)))
+    publish_when_matched(node, publisher, Float64(data=float(position_m)))
     return node
 
 

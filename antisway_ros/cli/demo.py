@@ -54,7 +54,7 @@ from ..core.law import Mode, STATE_FIELDS
 from ..core.metrics import compute_metrics, Metrics, RunSeries
 from ..core.scenario import Scenario
 from ..nodes.controller import ControllerNode
-from ..nodes.ros_common import qos_profile
+from ..nodes.ros_common import publish_when_matched, qos_profile
 from ..nodes.sim_gantry import SimGantryNode
 
 __all__ = ['RunObserver', 'InProcessRun', 'run_in_process', 'default_scenario_path', 'main']
@@ -142,7 +142,11 @@ class RunObserver(Node):
         while self._pending and self._pending[0][0] <= t + 1e-12:
             position = self._pending.pop(0)[1]
             self.targets_by_sample.append((sample, position))
-            self._target_pub.publish(Float64(data=float(position)))
+            if sample == 0:
+                # Sent before the controller is matched: the target topic is volatile.
+                publish_when_matched(self, self._target_pub, Float64(data=float(position)))
+            else:
+                self._target_pub.publish(Float64(data=float(position)))
 
     def _on_true_state(self, msg: JointState) -> None:
         sample = len(self.states)
@@ -267,7 +271,9 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
     deadline = math.inf if wall_limit_s is None else time.monotonic() + wall_limit_s
     nodes = []
     try:
-        controller = ControllerNode(context=context, parameter_overrides=[sim_time] + [
+        controller = ControllerNode(context=context, parameter_overrides=[
+            sim_time, Parameter('autostart', value=True),
+            Parameter('control_rate_hz', value=float(scenario.plant.sensors.rate_hz))] + [
             Parameter(k, value=v) for k, v in scenario.controller.as_dict().items()])
         observer = RunObserver(scenario, context=context)
         nodes += [controller, observer]

@@ -28,12 +28,13 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import install_signal_handlers, SignalHandlerOptions
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from ..core.errors import AntiswayError, ParameterError
@@ -42,11 +43,15 @@ from ..interfaces import QosSpec, TopicSpec
 
 __all__ = ['qos_profile', 'message_class', 'allowed_text', 'parameter_descriptor',
            'declare_parameter_table', 'parameter_values', 'validate_parameter_updates',
-           'usage_text', 'wants_help', 'run_node', 'EXIT_CONFIG_ERROR', 'MEASUREMENT_FIELDS']
+           'usage_text', 'wants_help', 'run_node', 'unknown_parameters',
+           'publish_when_matched', 'EXIT_CONFIG_ERROR', 'MEASUREMENT_FIELDS']
 
 #: Exit status of a node whose parameters are invalid at start-up.
 EXIT_CONFIG_ERROR = 2
 _RCLError = rclpy_implementation.RCLError
+_UnknownROSArgsError = rclpy_implementation.UnknownROSArgsError
+#: How often the executor looks for a noted stop signal, s.
+_SIGNAL_POLL_S = 0.05
 _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 #: The Measurements field carried by each topic of interfaces.MEASUREMENT_TOPICS, in order.
@@ -195,56 +200,93 @@ def wants_help(args: Sequence[str]) -> bool:
     return '-h' in args or '--help' in args
 
 
+def publish_when_matched(node: Node, publisher, msg, *, poll_s: float = 0.01) -> None:
+    """
+    Publish ``msg`` once ``publisher`` has a subscriber (polled on a wall timer).
+
+    A volatile topic (the target) keeps nothing for a late joiner: a message
+    published before discovery matched the subscriber is lost.
+    """
+    timer = None
+
+    def poll():
+        if publisher.get_subscription_count() > 0:
+            node.destroy_timer(timer)
+            publisher.publish(msg)
+
+    timer = node.create_timer(poll_s, poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+
+def unknown_parameters(node: Node) -> List[str]:
+    """
+    Return the parameter names given to ``node`` (params file, ``-p``) that it never declared.
+
+    rclpy keeps every override meant for a node and silently ignores the ones it does
+    not declare: a misspelt name in a params file would run the default.
+    """
+    # rclpy has no public view of the overrides it was given for this node.
+    overrides = getattr(node, '_parameter_overrides', {})
+    return sorted(name for name in overrides if not node.has_parameter(name))
+
+
 def run_node(make_node: Callable[[], Node], usage: str,
              args: Optional[Sequence[str]] = None, *,
              until: Optional[Callable[[Node], Future]] = None) -> int:
     """
-    Run one node until Ctrl-C or shutdown; the body of every node's ``main()``.
+    Run one node until Ctrl-C, SIGTERM or shutdown; the body of every node's ``main()``.
 
     ``args`` is a full command line like ``sys.argv`` (the default), program name
-    first.  ``-h``/``--help`` prints ``usage`` and returns 0 without starting ROS.  Invalid
-    parameters are reported on stderr in one line (status EXIT_CONFIG_ERROR); Ctrl-C
-    and SIGTERM end with status 0 and no traceback.  ``until(node)`` may return a future
-    whose completion also ends the run (the replay ends with its bag).
+    first.  ``-h``/``--help`` prints ``usage`` and returns 0 without starting ROS.
+    Start-up errors are reported on stderr in one line and end with status
+    EXIT_CONFIG_ERROR: invalid parameters, rclpy's own message (file and line) for an
+    unreadable params file or a bad ``--ros-args`` flag, and parameter names the node
+    does not have.  Ctrl-C and SIGTERM end with status 0 and no traceback; before the
+    node is destroyed its ``stop_drive()``, if it has one, runs with ROS still up (the
+    controller commands 0).  ``until(node)`` may return a future whose completion also
+    ends the run (the replay ends with its bag).
     """
     argv = list(sys.argv if args is None else args)
     if wants_help(argv):
         print(usage)
         return 0
     node = None
+    # rclpy's own signal handlers shut the context down at once, so nothing could be
+    # published after a signal: here a signal is only noted, and the executor, polled,
+    # ends its loop; the node then stops with ROS still up.  A signal while the node
+    # is built is noted too (a recorder's bag must not be left half made).
+    stop_signals = []
+    previous = {signum: signal.signal(signum, lambda signum, _: stop_signals.append(signum))
+                for signum in _STOP_SIGNALS}
     try:
-        # A stop signal while the node and executor are built would leave them half made
-        # (a recorder's bag open with no node to close it): until both exist a signal is
-        # only noted, and rclpy's handlers are installed after.
-        stop_signals = []
-        previous = {signum: signal.signal(signum, lambda signum, _: stop_signals.append(signum))
-                    for signum in _STOP_SIGNALS}
         try:
             rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-            node = make_node()
-            executor = SingleThreadedExecutor()
-            executor.add_node(node)
-        finally:
-            for signum, handler in previous.items():
-                signal.signal(signum, handler)
-            install_signal_handlers(SignalHandlerOptions.ALL)
-        if not stop_signals:
-            if until is None:
-                executor.spin()
-            else:
-                executor.spin_until_future_complete(until(node))
+        except _UnknownROSArgsError as err:
+            print(f'error: unknown --ros-args argument(s) {err}', file=sys.stderr)
+            return EXIT_CONFIG_ERROR
+        except _RCLError as err:
+            print(f'error: {err}'.rstrip(), file=sys.stderr)
+            return EXIT_CONFIG_ERROR
+        node = make_node()
+        unknown = unknown_parameters(node)
+        if unknown:
+            raise ParameterError(f'{node.get_name()}: unknown parameter(s) '
+                                 f'{", ".join(unknown)} (see --help for the known ones)')
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        future = until(node) if until is not None else None
+        while not stop_signals and rclpy.ok() and not (future is not None and future.done()):
+            executor.spin_once(timeout_sec=_SIGNAL_POLL_S)
+        stop = getattr(node, 'stop_drive', None)
+        if stop is not None and rclpy.ok():
+            stop()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (_RCLError, RuntimeError):
-        # rclpy's signal handler shuts the context down from its own thread; caught while
-        # the executor builds its wait set or takes a message, that surfaces as an
-        # RCLError or a RuntimeError from the bindings: a normal stop.
-        if rclpy.ok():
-            raise
     except AntiswayError as err:
         print(f'error: {err}', file=sys.stderr)
         return EXIT_CONFIG_ERROR
     finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -119,6 +119,11 @@ PARAMETERS = (
               's', 0.0, 60.0, low_open=True, runtime=False),
     ParamSpec('real_time_factor', 1.0, 'Simulated seconds per wall second when not in '
               'lockstep', '', 0.0, 1000.0, low_open=True, runtime=False),
+    ParamSpec('command_timeout_s', 0.5, 'A drive without a fresh velocity command for this long '
+              '(simulated time) ramps to 0 and says so, as a real drive with a command '
+              "timeout does (diff_drive's cmd_vel_timeout): a controller that dies "
+              'mid-move does not leave the trolley running', 's', 0.0, 60.0, low_open=True,
+              runtime=False),
     ParamSpec('marker_every', 5, 'Publish the markers every n-th sample', '', 1, 10000,
               runtime=False),
 )
@@ -177,6 +182,8 @@ class SimGantryNode(Node):
         self._pending: Optional[float] = None
         self._awaiting = False  # lockstep: a complete sample is out, its command not yet in
         self._timeout_s = values['lockstep_timeout_s']
+        self._command_timeout_s = values['command_timeout_s']
+        self._timed_out = False
 
         self._measurement_pubs = [
             self.create_publisher(Float64, topic.name, qos_profile(topic.qos))
@@ -194,6 +201,7 @@ class SimGantryNode(Node):
 
         wall = self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._created = wall.now()
+        self._last_command_s = self._drive_time_s()
         if self._lockstep:
             self._start_timer = self.create_timer(_START_DELAY_S, self._on_start, clock=wall)
             self._watchdog = self.create_timer(self._timeout_s, self._on_watchdog, clock=wall,
@@ -227,8 +235,18 @@ class SimGantryNode(Node):
         return self._period_s
 
     # -- stepping ----------------------------------------------------------------------
+    def _drive_time_s(self) -> float:
+        """Return the drive's time, s: simulated with use_sim_clock, else the wall clock."""
+        if self._sim_clock:
+            return self._samples * self._period_s
+        return self._wall.now().nanoseconds * 1e-9
+
     def _on_command(self, msg: Float64) -> None:
         self._commands += 1
+        self._last_command_s = self._drive_time_s()
+        if self._timed_out:
+            self._timed_out = False
+            self.get_logger().info('velocity commands are back: the drive follows them again')
         if not math.isfinite(msg.data):
             self._ignored_commands += 1
             self.get_logger().warning(
@@ -276,6 +294,14 @@ class SimGantryNode(Node):
         # A non-finite command goes to the plant too: it ignores and counts it.
         command = self._pending if self._pending is not None else self._plant.state.command_mps
         self._pending = None
+        silent_s = self._drive_time_s() - self._last_command_s
+        if silent_s > self._command_timeout_s:
+            if not self._timed_out:
+                self._timed_out = True
+                self.get_logger().warning(
+                    f'no velocity command for {silent_s:.3g} s (command_timeout_s = '
+                    f'{self._command_timeout_s:g} s): the drive ramps to 0')
+            command = 0.0
         self._awaiting = False
         self._plant.advance(command, self._period_s)
 
