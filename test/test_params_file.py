@@ -89,13 +89,14 @@ def test_invalid_params_file_is_an_error_naming_the_parameter(tmp_path, values, 
         start(controller.ControllerNode, write(tmp_path, 'antisway_controller', values))
 
 
-@pytest.mark.parametrize('node_class, file_name, node_name, table', [
-    (controller.ControllerNode, 'controller.yaml', 'antisway_controller', controller.PARAMETERS),
-    (sim_gantry.SimGantryNode, 'sim_gantry.yaml', 'sim_gantry', sim_gantry.PARAMETERS),
+@pytest.mark.parametrize('node_class, file_name, table', [
+    (controller.ControllerNode, 'controller.yaml', controller.PARAMETERS),
+    (sim_gantry.SimGantryNode, 'sim_gantry.yaml', sim_gantry.PARAMETERS),
 ])
-def test_shipped_params_file_is_complete_and_loads(node_class, file_name, node_name, table):
+def test_shipped_params_file_is_complete_and_loads(node_class, file_name, table):
     path = CONFIG / file_name
-    expected = file_values(path, node_name)
+    # Keyed /**: the file applies whatever the node's namespace and name.
+    expected = file_values(path, '/**')
     assert set(expected) == {spec.name for spec in table}
     node, ctx = start(node_class, path)
     try:
@@ -104,4 +105,29 @@ def test_shipped_params_file_is_complete_and_loads(node_class, file_name, node_n
             assert actual == value and type(actual) is type(value), name
     finally:
         node.destroy_node()
+        ctx.try_shutdown()
+
+
+def test_one_params_file_configures_two_namespaced_controllers(tmp_path):
+    # The README's multi-crane recipe: one file, a namespace per crane.  The shipped
+    # file's section key is reused, so a file keyed by node name would fail here.
+    shipped = yaml.safe_load((CONFIG / 'controller.yaml').read_text())
+    (key,) = shipped
+    values = {'v_max_mps': 0.7, 'rail_max_m': 60.0, 'hardware_id': 'crane'}
+    path = tmp_path / 'cranes.yaml'
+    path.write_text(yaml.safe_dump({key: {'ros__parameters': values}}))
+    ctx = Context()
+    rclpy.init(args=['test_params_file', '--ros-args', '--params-file', str(path)], context=ctx)
+    nodes = []
+    try:
+        for namespace in ('/crane1', '/crane2'):
+            nodes.append(controller.ControllerNode(context=ctx, namespace=namespace))
+        for node in nodes:
+            assert node.config.v_max_mps == 0.7 and node.config.rail_max_m == 60.0
+            assert node.get_parameter('hardware_id').value == 'crane'
+        assert sorted(n.get_fully_qualified_name() for n in nodes) == [
+            '/crane1/antisway_controller', '/crane2/antisway_controller']
+    finally:
+        for node in nodes:
+            node.destroy_node()
         ctx.try_shutdown()
