@@ -25,13 +25,11 @@ import time
 from antisway_ros import interfaces
 from antisway_ros.core.config import CONTROLLER_PARAMETERS
 from antisway_ros.core.errors import ParameterError
-from antisway_ros.core.law import AntiSwayController, STATE_FIELDS
-from antisway_ros.core.plant import Measurements
+from antisway_ros.core.law import STATE_FIELDS
 from antisway_ros.nodes.controller import ControllerNode, main, NODE_PARAMETERS
-from antisway_ros.nodes.ros_common import qos_profile
+from antisway_ros.nodes.ros_common import MEASUREMENT_FIELDS, qos_profile
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-import numpy as np
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -40,9 +38,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray, String
+from std_srvs.srv import Trigger
 
 SWAY, VELOCITY, POSITION, CABLE = range(4)
 TOPICS = [t.name for t in interfaces.MEASUREMENT_TOPICS]
+FIELDS = MEASUREMENT_FIELDS
 REST = (0.0, 0.0, 0.0, 10.0)   # sway rad, velocity m/s, position m, cable m
 SAFETY_NET_S = 20.0            # wall-time bound of one wait: a hung test, not a timing check
 
@@ -93,6 +93,7 @@ def rig():
     nodes = []
 
     def build(**overrides):
+        overrides.setdefault('autostart', True)
         params = [Parameter('use_sim_time', value=True),
                   Parameter('diagnostics_rate_hz', value=10.0)]
         params += [Parameter(k, value=v) for k, v in overrides.items()]
@@ -107,6 +108,10 @@ def rig():
             while not condition() and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.05)
             return condition()
+
+        # The target topic is volatile: a target sent before discovery would be lost.
+        assert spin_until(lambda: gantry.target_pub.get_subscription_count() > 0 and all(
+            pub.get_subscription_count() > 0 for pub in gantry.reading_pubs))
 
         return controller, gantry, spin_until
 
@@ -129,10 +134,21 @@ def latest_diagnostic(gantry, spin_until, t_after):
     return status, {kv.key: kv.value for kv in status.values}
 
 
+def call(controller, gantry, spin_until, service):
+    """Call the controller's std_srvs/Trigger ``~/<service>`` and return the response."""
+    client = gantry.create_client(Trigger, f'{controller.get_fully_qualified_name()}/{service}')
+    assert spin_until(client.service_is_ready)
+    future = client.call_async(Trigger.Request())
+    assert spin_until(future.done)
+    gantry.destroy_client(client)
+    return future.result()
+
+
 def test_one_command_per_complete_sample_with_the_state_layout(rig):
     controller, gantry, spin_until = rig()
     assert spin_until(lambda: gantry.modes == ['idle'])
     gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
     for k in range(3):
         gantry.sample(0.01 * k)
         assert spin_until(lambda: len(gantry.commands) == len(gantry.states) == k + 1)
@@ -150,65 +166,97 @@ def test_one_command_per_complete_sample_with_the_state_layout(rig):
 @pytest.mark.parametrize('index, bad', [
     (SWAY, math.nan), (VELOCITY, math.inf), (POSITION, -math.inf), (CABLE, math.nan),
     (CABLE, 0.0), (CABLE, -1.0), (CABLE, 0.4), (CABLE, 60.0)])
-def test_bad_reading_is_rejected_counted_and_never_stepped(rig, index, bad):
+def test_bad_reading_is_rejected_counted_and_never_moves_the_drive(rig, index, bad):
     controller, gantry, spin_until = rig()   # cable range [0.5, 50] m by default
     gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
     first = [0.02, 0.1, 1.0, 9.0]
     first[index] = bad
     gantry.sample(0.0, first)
+    # The tick is answered, with 0: the law waits for a usable reading of that sensor.
+    assert spin_until(lambda: len(gantry.commands) == 1)
+    assert gantry.commands == [0.0]
     status, keys = latest_diagnostic(gantry, spin_until, 0.0)
-    assert keys['steps'] == '0' and gantry.commands == []
-    assert keys[f'rejected {TOPICS[index]}'] == '1'
+    assert keys[f'rejected {FIELDS[index]}'] == '1'
     assert status.level == DiagnosticStatus.WARN
-    # The next good sample is stepped, once, and only the bad topic counted a rejection.
-    second = (-0.01, 0.3, 2.0, 11.0)
-    gantry.sample(0.2, second)
-    assert spin_until(lambda: len(gantry.commands) == len(gantry.states) == 1)
-    status, keys = latest_diagnostic(gantry, spin_until, 0.2)
-    assert keys['steps'] == '1'
-    assert controller.rejected_counts == {t: int(t == TOPICS[index]) for t in TOPICS}
-    # The law saw the second sample alone, nothing of the first: a law of its own fed
-    # just that sample decides the same.
-    law = AntiSwayController(controller.config)
-    law.set_target(20.0, 0.0)
-    expected = law.step(Measurements(*second), 0.2).state_vector()
-    np.testing.assert_array_equal(gantry.states[0].data, expected)
+    # The next good sample moves (a 20 m move starts at +Vmax), and only the bad
+    # measurement counted a rejection.
+    gantry.sample(0.2, (0.01, 0.1, 1.01, 9.0))
+    assert spin_until(lambda: gantry.commands[-1] > 0.0)
+    assert controller.rejected_counts == {f: int(f == FIELDS[index])
+                                          for f in FIELDS + ('sway_rate_radps',)}
 
 
 def test_cable_length_range_follows_the_parameters(rig):
     controller, gantry, spin_until = rig(cable_max_m=5.0)
     gantry.sample(0.0)                         # 10 m: plausible by default, not here
-    gantry.sample(0.01, (0.0, 0.0, 0.0, 4.0))
     assert spin_until(lambda: len(gantry.commands) == 1)
-    assert controller.rejected_counts[TOPICS[CABLE]] == 1
+    gantry.sample(0.01, (0.0, 0.0, 0.0, 4.0))
+    assert spin_until(lambda: len(gantry.commands) == 2)
+    assert controller.rejected_counts['cable_length_m'] == 1
 
 
-def test_stale_topic_stops_the_drive_and_fresh_data_resumes(rig):
-    controller, gantry, spin_until = rig(measurement_timeout_s=0.2)
+def advance(controller, gantry, spin_until, t, only=range(4)):
+    """
+    Publish the sample at t and wait as a lockstep simulator does.
+
+    A complete sample waits for the command answering it; an incomplete one (a silent
+    sensor) only until the controller's clock has reached t.
+    """
+    count = len(gantry.commands)
+    gantry.sample(t, only=only)
+    assert spin_until(lambda: controller.get_clock().now().nanoseconds >= round(t * 1e9))
+    if len(only) == 4:
+        assert spin_until(lambda: len(gantry.commands) > count)
+
+
+def silence_cable(controller, gantry, spin_until, t, until):
+    """Publish every 10 ms from t to ``until`` without the cable; return the last time."""
+    while t < until - 1e-9:
+        t = round(t + 0.01, 6)
+        advance(controller, gantry, spin_until, t, only=(SWAY, VELOCITY, POSITION))
+    return t
+
+
+@pytest.mark.parametrize('auto_resume', [False, True])
+def test_stale_topic_latches_a_fault_until_reset_unless_auto_resume(rig, auto_resume):
+    controller, gantry, spin_until = rig(measurement_timeout_s=0.2, auto_resume=auto_resume)
     gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
     gantry.sample(0.0)
     assert spin_until(lambda: len(gantry.commands) == 1 and gantry.commands[0] > 0.0)
-    # The cable sensor goes silent; the other three go on every 10 ms.
-    t = 0.0
-    while t < 0.3:
-        t = round(t + 0.01, 6)
-        gantry.sample(t, only=(SWAY, VELOCITY, POSITION))
-    assert spin_until(lambda: len(gantry.commands) == 2)
-    assert gantry.commands[1] == 0.0
+    t = silence_cable(controller, gantry, spin_until, 0.0, 0.3)       # the cable sensor goes silent
     assert spin_until(lambda: gantry.modes[-1] == 'fault')
+    assert gantry.commands[-1] == 0.0
     status, keys = latest_diagnostic(gantry, spin_until, t)
     assert status.level == DiagnosticStatus.ERROR
-    assert TOPICS[CABLE] in status.message
-    assert keys['stale_topics'] == TOPICS[CABLE]
-    assert len(gantry.commands) == 2            # no step while a topic is missing
+    assert 'cable_length_m' in status.message
 
-    t += 0.2
-    gantry.sample(t)                            # every topic again: control resumes
-    assert spin_until(lambda: len(gantry.commands) == 3)
-    assert gantry.commands[2] > 0.0             # on to the same target
-    assert spin_until(lambda: gantry.modes[-1] == 'start')
-    status, keys = latest_diagnostic(gantry, spin_until, t)
-    assert status.level == DiagnosticStatus.OK and keys['stale_topics'] == ''
+    t = round(t + 0.01, 6)
+    gantry.sample(t)                           # every sensor again
+    count = len(gantry.commands)
+    assert spin_until(lambda: len(gantry.commands) > count)
+    if auto_resume:                            # today's simulation behaviour: on it goes
+        assert spin_until(lambda: gantry.commands[-1] > 0.0)
+        return
+    # Latched: data back is not enough; the drive stays stopped.
+    for _ in range(5):
+        t = round(t + 0.01, 6)
+        advance(controller, gantry, spin_until, t)
+    assert spin_until(lambda: len(gantry.commands) >= count + 5)
+    assert set(gantry.commands[count - 1:]) == {0.0} and gantry.modes[-1] == 'fault'
+    reset = call(controller, gantry, spin_until, 'reset_fault')
+    assert reset.success, reset.message
+    # After the reset the crane waits for a new target: the old move is dropped.
+    t = round(t + 0.01, 6)
+    gantry.sample(t)
+    assert spin_until(lambda: gantry.modes[-1] == 'idle')
+    assert gantry.commands[-1] == 0.0
+    gantry.target(5.0)
+    assert spin_until(lambda: controller.target_position_m == 5.0)
+    t = round(t + 0.01, 6)
+    gantry.sample(t)
+    assert spin_until(lambda: gantry.commands[-1] > 0.0)
 
 
 def test_target_outside_the_rails_is_refused_and_the_previous_kept(rig):
@@ -221,6 +269,7 @@ def test_target_outside_the_rails_is_refused_and_the_previous_kept(rig):
         targets.append(dict(zip(STATE_FIELDS, gantry.states[-1].data))['target_position_m'])
 
     gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
     step_and_read_target(0.0)
     for refused in (150.0, -0.5, math.nan, math.inf):
         gantry.target(refused)
