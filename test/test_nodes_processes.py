@@ -108,7 +108,7 @@ def test_controller_and_sim_gantry_processes_complete_a_move(tmp_path):
         'plant': {'cable_length_m': 5.0}}))
     controller_params = tmp_path / 'controller.yaml'
     controller_params.write_text(yaml.safe_dump({'antisway_controller': {'ros__parameters': {
-        'use_sim_time': True, 'v_max_mps': 1.0, 'rail_max_m': 20.0}}}))
+        'use_sim_time': True, 'autostart': True, 'v_max_mps': 1.0, 'rail_max_m': 20.0}}}))
 
     processes = []
     ctx = Context()
@@ -129,10 +129,12 @@ def test_controller_and_sim_gantry_processes_complete_a_move(tmp_path):
 
         processes.append(start('controller', ['--params-file', str(controller_params)],
                                tmp_path))
-        operator.target_pub.publish(Float64(data=TARGET_M))   # latched: reaches late joiners
         # The gantry starts once the controller is up, so the move is not stuck behind
         # discovery (the bound below counts from the controller taking the target anyway).
         spin_until(lambda: operator.mode == 'idle', 'controller (its latched mode)')
+        # The target topic is volatile: sent once the controller listens.
+        spin_until(lambda: operator.target_pub.get_subscription_count() > 0, 'target match')
+        operator.target_pub.publish(Float64(data=TARGET_M))
         processes.append(start('sim_gantry', [
             '-p', f'scenario:={scenario}', '-p', 'use_sim_clock:=true', '-p', 'lockstep:=true',
             '-p', 'lockstep_timeout_s:=1.0'], tmp_path))

@@ -54,7 +54,7 @@ from ..core.law import Mode, STATE_FIELDS
 from ..core.metrics import compute_metrics, Metrics, RunSeries
 from ..core.scenario import Scenario
 from ..nodes.controller import ControllerNode
-from ..nodes.ros_common import publish_when_matched, qos_profile
+from ..nodes.ros_common import init_error, publish_when_matched, qos_profile
 from ..nodes.sim_gantry import SimGantryNode
 
 __all__ = ['RunObserver', 'InProcessRun', 'run_in_process', 'default_scenario_path', 'main']
@@ -440,7 +440,10 @@ def main(args=None) -> int:
     options, ros_args = parser.parse_known_args(sys.argv[1:] if args is None else args)
     scenario_path = options.scenario or default_scenario_path()
     context = Context()
-    rclpy.init(args=['demo'] + ros_args, context=context)
+    error = init_error(['demo'] + ros_args, context=context)
+    if error is not None:
+        print(error, file=sys.stderr)
+        return 2
     try:
         run = run_in_process(scenario_path, context=context, until_settled=not options.full,
                              hold_s=options.hold, record=options.record,

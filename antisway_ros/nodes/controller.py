@@ -71,6 +71,7 @@ from ..core.config import CONTROLLER_PARAMETERS, ControllerConfig
 from ..core.errors import ParameterError
 from ..core.law import AntiSwayController, ControlOutput, ERROR, Mode, OK, STATE_FIELDS, WARN
 from ..core.params import ParamSpec
+from ..core.sample import REQUIRED_MEASUREMENTS
 
 __all__ = ['ControllerNode', 'NODE_PARAMETERS', 'PARAMETERS', 'main', 'controller_config',
            'SLOW_INPUT_FRACTION']
@@ -163,6 +164,8 @@ class ControllerNode(LifecycleNode):
         self._steps = 0
         self._late_ticks = 0
         self._held_error: Optional[str] = None   # a fault not yet reported as ERROR
+        self._started = False         # every sensor heard from since the activation
+        self._waiting_for: tuple = REQUIRED_MEASUREMENTS
         validate_parameter_updates(self, PARAMETERS, controller_config, self._reconfigure)
 
         if values['output'] == 'float64':
@@ -269,6 +272,7 @@ class ControllerNode(LifecycleNode):
         self._law.reset()
         self._target_m = math.nan
         self._stopping = False
+        self._started = False
         self._active = True
         # On sim time the first tick is now (a lockstep simulator's first sample is
         # answered); in real time the timer's first period.
@@ -391,8 +395,19 @@ class ControllerNode(LifecycleNode):
         if self._law is None or not (self._active or self._stopping):
             return
         t = tick_ns * 1e-9
+        sample = self._input.sample()
+        if not self._started:
+            # The clock starts with the first reading of every sensor: sensors still
+            # being discovered after an activation are not a fault (nothing is commanded
+            # until then; /diagnostics says what it waits for).
+            waiting = [name for name in REQUIRED_MEASUREMENTS if getattr(sample, name) is None]
+            if waiting:
+                self._waiting_for = tuple(waiting)
+                return
+            self._started = True
+            self._waiting_for = ()
         was_faulted = self._law.fault is not None
-        output = self._law.step(self._input.sample(), t)
+        output = self._law.step(sample, t)
         self._steps += 1
         if output.mode is Mode.FAULT:
             self._held_error = output.fault or 'fault'
@@ -503,6 +518,9 @@ class ControllerNode(LifecycleNode):
         else:
             health = law.health()
             level, message, values = health.level, health.message, health.values
+            if lifecycle == 'active' and not self._started:
+                level, message = WARN, ('not started: waiting for the first reading of '
+                                        + ', '.join(self._waiting_for))
             if lifecycle != 'active':
                 message = f'{lifecycle}: {message}'
         rates = {name: self._input.arrivals.rate_hz(name) for name in self._input.streams}

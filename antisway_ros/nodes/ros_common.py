@@ -43,7 +43,7 @@ from ..interfaces import QosSpec, TopicSpec
 
 __all__ = ['qos_profile', 'message_class', 'allowed_text', 'parameter_descriptor',
            'declare_parameter_table', 'parameter_values', 'validate_parameter_updates',
-           'usage_text', 'wants_help', 'run_node', 'unknown_parameters',
+           'usage_text', 'wants_help', 'run_node', 'unknown_parameters', 'init_error',
            'publish_when_matched', 'EXIT_CONFIG_ERROR', 'MEASUREMENT_FIELDS']
 
 #: Exit status of a node whose parameters are invalid at start-up.
@@ -217,6 +217,23 @@ def publish_when_matched(node: Node, publisher, msg, *, poll_s: float = 0.01) ->
     timer = node.create_timer(poll_s, poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 
+def init_error(argv: Sequence[str], *, context=None) -> Optional[str]:
+    """
+    Initialise rclpy (no signal handlers of its own); return None, or the start-up error.
+
+    rclpy's own text is kept: which params file, why and at which line, or the unknown
+    ``--ros-args`` arguments.  The caller prints it and exits non-zero.
+    """
+    try:
+        rclpy.init(args=list(argv), context=context,
+                   signal_handler_options=SignalHandlerOptions.NO)
+    except _UnknownROSArgsError as err:
+        return f'error: unknown --ros-args argument(s) {err}'
+    except _RCLError as err:
+        return f'error: {err}'.rstrip()
+    return None
+
+
 def unknown_parameters(node: Node) -> List[str]:
     """
     Return the parameter names given to ``node`` (params file, ``-p``) that it never declared.
@@ -258,13 +275,9 @@ def run_node(make_node: Callable[[], Node], usage: str,
     previous = {signum: signal.signal(signum, lambda signum, _: stop_signals.append(signum))
                 for signum in _STOP_SIGNALS}
     try:
-        try:
-            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-        except _UnknownROSArgsError as err:
-            print(f'error: unknown --ros-args argument(s) {err}', file=sys.stderr)
-            return EXIT_CONFIG_ERROR
-        except _RCLError as err:
-            print(f'error: {err}'.rstrip(), file=sys.stderr)
+        error = init_error(argv)
+        if error is not None:
+            print(error, file=sys.stderr)
             return EXIT_CONFIG_ERROR
         node = make_node()
         unknown = unknown_parameters(node)
