@@ -25,11 +25,16 @@ import time
 from antisway_ros import interfaces
 from antisway_ros.core.config import CONTROLLER_PARAMETERS
 from antisway_ros.core.errors import ParameterError
-from antisway_ros.core.law import STATE_FIELDS
+from antisway_ros.core.law import AntiSwayController, STATE_FIELDS
+from antisway_ros.core.plant import GantryPlant, PlantConfig
+from antisway_ros.core.sample import Reading, Sample
 from antisway_ros.nodes.controller import ControllerNode, main, NODE_PARAMETERS
 from antisway_ros.nodes.ros_common import MEASUREMENT_FIELDS, qos_profile
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
+import numpy as np
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -37,6 +42,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, String
 from std_srvs.srv import Trigger
 
@@ -50,18 +56,24 @@ SAFETY_NET_S = 20.0            # wall-time bound of one wait: a hung test, not a
 class ScriptedGantry(Node):
     """Plays gantry and operator; records what the controller publishes."""
 
-    def __init__(self, context):
+    def __init__(self, context, command_array_topic=None):
         super().__init__('scripted_gantry', context=context)
         self.clock_pub = self.create_publisher(Clock, interfaces.CLOCK.name,
                                                qos_profile(interfaces.CLOCK.qos))
         self.reading_pubs = [self.create_publisher(Float64, t.name, qos_profile(t.qos))
                              for t in interfaces.MEASUREMENT_TOPICS]
+        self.joint_pub = self.create_publisher(JointState, 'joint_states',
+                                               qos_profile(interfaces.SENSOR_QOS))
         self.target_pub = self.create_publisher(
             Float64, interfaces.TARGET_POSITION.name, qos_profile(interfaces.TARGET_POSITION.qos))
         self.commands, self.modes, self.states, self.diagnostics = [], [], [], []
+        self.arrays = []
         self.create_subscription(Float64, interfaces.VELOCITY_COMMAND.name,
                                  lambda m: self.commands.append(m.data),
                                  qos_profile(interfaces.VELOCITY_COMMAND.qos))
+        if command_array_topic is not None:
+            self.create_subscription(Float64MultiArray, command_array_topic, self.on_array,
+                                     qos_profile(interfaces.VELOCITY_COMMAND.qos))
         self.create_subscription(String, interfaces.CONTROLLER_MODE.name,
                                  lambda m: self.modes.append(m.data),
                                  qos_profile(interfaces.CONTROLLER_MODE.qos))
@@ -69,6 +81,10 @@ class ScriptedGantry(Node):
                                  self.states.append, qos_profile(interfaces.CONTROLLER_STATE.qos))
         self.create_subscription(DiagnosticArray, interfaces.DIAGNOSTICS.name,
                                  self.diagnostics.append, qos_profile(interfaces.DIAGNOSTICS.qos))
+
+    def on_array(self, msg):
+        self.arrays.append(list(msg.data))
+        self.commands.append(msg.data)
 
     def clock(self, t):
         ns = round(t * 1e9)
@@ -86,38 +102,57 @@ class ScriptedGantry(Node):
 
 @pytest.fixture
 def rig():
-    """Return a function building (controller, gantry, spin_until) with overrides."""
+    """
+    Return a function building (controller, gantry, spin_until) with overrides.
+
+    ``rig.context`` is the context, for nodes a test makes before the controller.
+    """
     ctx = Context()
     rclpy.init(context=ctx)
     executor = SingleThreadedExecutor(context=ctx)
     nodes = []
 
-    def build(**overrides):
+    def spin_until(condition):
+        deadline = time.monotonic() + SAFETY_NET_S
+        while not condition() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        return condition()
+
+    def build(command_array_topic=None, **overrides):
         overrides.setdefault('autostart', True)
         params = [Parameter('use_sim_time', value=True),
                   Parameter('diagnostics_rate_hz', value=10.0)]
         params += [Parameter(k, value=v) for k, v in overrides.items()]
-        controller = ControllerNode(context=ctx, parameter_overrides=params)
-        gantry = ScriptedGantry(ctx)
-        nodes.extend([controller, gantry])
-        executor.add_node(controller)
+        gantry = ScriptedGantry(ctx, command_array_topic)
+        nodes.append(gantry)
         executor.add_node(gantry)
-
-        def spin_until(condition):
-            deadline = time.monotonic() + SAFETY_NET_S
-            while not condition() and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.05)
-            return condition()
-
+        controller = ControllerNode(context=ctx, parameter_overrides=params)
+        nodes.append(controller)
+        executor.add_node(controller)
         # The target topic is volatile: a target sent before discovery would be lost.
+        inputs = ([gantry.joint_pub] if overrides.get('input') == 'joint_state'
+                  else gantry.reading_pubs)
         assert spin_until(lambda: gantry.target_pub.get_subscription_count() > 0 and all(
-            pub.get_subscription_count() > 0 for pub in gantry.reading_pubs))
-
+            pub.get_subscription_count() > 0 for pub in inputs))
         return controller, gantry, spin_until
 
+    build.context = ctx
+
+    def add(node):
+        nodes.append(node)
+        executor.add_node(node)
+        return node
+
+    def remove(node):
+        nodes.remove(node)
+        executor.remove_node(node)
+        node.destroy_node()
+
+    build.add, build.remove = add, remove
+    build.spin_until = spin_until
     yield build
     executor.shutdown()
-    for node in nodes:
+    for node in reversed(nodes):
         node.destroy_node()
     ctx.try_shutdown()
 
@@ -225,7 +260,8 @@ def test_stale_topic_latches_a_fault_until_reset_unless_auto_resume(rig, auto_re
     assert spin_until(lambda: controller.target_position_m == 20.0)
     gantry.sample(0.0)
     assert spin_until(lambda: len(gantry.commands) == 1 and gantry.commands[0] > 0.0)
-    t = silence_cable(controller, gantry, spin_until, 0.0, 0.3)       # the cable sensor goes silent
+    # The cable sensor goes silent.
+    t = silence_cable(controller, gantry, spin_until, 0.0, 0.3)
     assert spin_until(lambda: gantry.modes[-1] == 'fault')
     assert gantry.commands[-1] == 0.0
     status, keys = latest_diagnostic(gantry, spin_until, t)
@@ -350,3 +386,262 @@ def test_help_lists_parameters_and_topics_without_starting_ros(capsys):
     for topic in interfaces.MEASUREMENT_TOPICS + (interfaces.VELOCITY_COMMAND,):
         assert topic.name in text
     assert not rclpy.ok()
+
+
+# -- lifecycle and operator inputs ------------------------------------------------------
+def change_state(controller, gantry, spin_until, transition):
+    """Request a lifecycle transition through the node's service (``ros2 lifecycle set``)."""
+    client = gantry.create_client(
+        ChangeState, f'{controller.get_fully_qualified_name()}/change_state')
+    assert spin_until(client.service_is_ready)
+    future = client.call_async(ChangeState.Request(transition=Transition(id=transition)))
+    assert spin_until(future.done)
+    gantry.destroy_client(client)
+    return future.result().success
+
+
+def test_unconfigured_controller_commands_nothing_and_takes_no_target(rig):
+    controller, gantry, spin_until = rig(autostart=False)
+    gantry.target(20.0)
+    for k in range(5):
+        advance(controller, gantry, spin_until, 0.01 * k, only=(SWAY, VELOCITY, POSITION))
+        gantry.sample(0.01 * k)
+    status, _ = latest_diagnostic(gantry, spin_until, 0.05)
+    assert gantry.commands == [] and gantry.states == []
+    assert math.isnan(controller.target_position_m)
+    assert 'unconfigured' in status.message
+    # configure: the law is built, still nothing commanded; activate: it runs.
+    assert change_state(controller, gantry, spin_until, Transition.TRANSITION_CONFIGURE)
+    advance(controller, gantry, spin_until, 0.3, only=(SWAY,))
+    assert gantry.commands == [] and controller.law is not None
+    assert change_state(controller, gantry, spin_until, Transition.TRANSITION_ACTIVATE)
+    gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
+    advance(controller, gantry, spin_until, 0.31)
+    assert gantry.commands[-1] > 0.0
+
+
+def test_a_target_latched_before_the_start_moves_nothing(rig):
+    # A latched target from some earlier run, waiting for any late joiner.
+    old = rig.add(Node('old_operator', context=rig.context))
+    latched = old.create_publisher(Float64, interfaces.TARGET_POSITION.name,
+                                   qos_profile(interfaces.LATCHED_QOS))
+    latched.publish(Float64(data=20.0))
+    controller, gantry, spin_until = rig()
+    assert spin_until(lambda: latched.get_subscription_count() > 0)
+    for k in range(20):
+        advance(controller, gantry, spin_until, 0.01 * k)
+    assert set(gantry.commands) == {0.0} and len(gantry.commands) == 20
+    assert math.isnan(controller.target_position_m)
+
+
+def test_emergency_stop_commands_zero_at_once_and_latches_until_reset(rig):
+    controller, gantry, spin_until = rig()
+    gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
+    advance(controller, gantry, spin_until, 0.0)
+    assert gantry.commands[-1] > 0.0
+    count = len(gantry.commands)
+    response = call(controller, gantry, spin_until, 'emergency_stop')
+    assert response.success
+    # 0 before any further sample: the stop does not wait for the control clock.
+    assert spin_until(lambda: len(gantry.commands) == count + 1)
+    assert gantry.commands[-1] == 0.0
+    assert spin_until(lambda: gantry.modes[-1] == 'fault')
+    for k in range(1, 6):
+        advance(controller, gantry, spin_until, 0.01 * k)
+    assert set(gantry.commands[count:]) == {0.0}
+    assert call(controller, gantry, spin_until, 'reset_fault').success
+    gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
+    advance(controller, gantry, spin_until, 0.06)
+    assert gantry.commands[-1] > 0.0
+
+
+def test_a_fault_gone_before_the_next_report_is_still_reported_error(rig):
+    controller, gantry, spin_until = rig(hardware_id='crane7')
+    advance(controller, gantry, spin_until, 0.0)
+    status, _ = latest_diagnostic(gantry, spin_until, 0.0)
+    assert status.level == DiagnosticStatus.OK, status.message
+    assert status.hardware_id == 'crane7'
+    advance(controller, gantry, spin_until, 0.16)
+    # An emergency stop and its reset, both inside one report period (0.1 s).
+    assert call(controller, gantry, spin_until, 'emergency_stop').success
+    assert call(controller, gantry, spin_until, 'reset_fault').success
+    assert controller.law.fault is None
+    status, _ = latest_diagnostic(gantry, spin_until, 0.2)
+    assert status.level == DiagnosticStatus.ERROR
+    assert 'emergency stop' in status.message
+    # Reported once: the report after is no longer ERROR (WARN: the sensors of this
+    # test come sparsely, far below the control rate).
+    status, _ = latest_diagnostic(gantry, spin_until, 0.4)
+    assert status.level == DiagnosticStatus.WARN and 'emergency' not in status.message
+
+
+def test_stop_service_drops_the_target(rig):
+    controller, gantry, spin_until = rig()
+    assert not call(controller, gantry, spin_until, 'reset_fault').message.startswith('fault')
+    gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
+    advance(controller, gantry, spin_until, 0.0)
+    assert gantry.commands[-1] > 0.0
+    assert call(controller, gantry, spin_until, 'stop').success
+    # The move goes on as a braking to rest (tested in closed loop), without a target.
+    advance(controller, gantry, spin_until, 0.01)
+    assert spin_until(lambda: len(gantry.states) == 2)
+    assert math.isnan(dict(zip(STATE_FIELDS, gantry.states[-1].data))['target_position_m'])
+    assert math.isnan(controller.target_position_m)
+
+
+def test_a_second_controller_is_refused_and_a_foreign_publisher_faults(rig):
+    controller, gantry, spin_until = rig()
+    with pytest.raises(ParameterError, match='other publisher'):
+        ControllerNode(context=rig.context, parameter_overrides=[
+            Parameter('autostart', value=True), Parameter('use_sim_time', value=True)])
+    gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
+    advance(controller, gantry, spin_until, 0.0)
+    assert gantry.commands[-1] > 0.0
+    # Another node starts commanding the same drive.
+    intruder = rig.add(Node('intruder', context=rig.context))
+    intruder.create_publisher(Float64, interfaces.VELOCITY_COMMAND.name,
+                              qos_profile(interfaces.VELOCITY_COMMAND.qos))
+    status, _ = latest_diagnostic(gantry, spin_until, 0.1)
+    assert status.level == DiagnosticStatus.ERROR
+    assert interfaces.VELOCITY_COMMAND.name in status.message
+    assert gantry.modes[-1] == 'fault' and gantry.commands[-1] == 0.0
+    reset = call(controller, gantry, spin_until, 'reset_fault')
+    assert not reset.success and 'other publisher' in reset.message
+
+
+# -- control clock, stamped inputs, ros2_control output ------------------------------------
+#: Mixed sensor rates, Hz, and phases, s, within the ranges of real cranes.
+MIXED = {'sway_angle_rad': (40.0, 0.003), 'trolley_velocity_mps': (200.0, 0.0),
+         'trolley_position_m': (50.0, 0.0011), 'cable_length_m': (5.0, 0.037)}
+IN_STEP = {name: (100.0, 0.0) for name in MIXED}
+CONTROL_PERIOD_NS = 10_000_000
+
+
+def run_closed_loop(controller, gantry, spin_until, rates, target_m, duration_s):
+    """
+    Move a simulated crane with sensors at their own rates and phases; return a record.
+
+    The test is the crane: the plant (antisway_ros.core) advances between events, each
+    sensor publishes its true value at its own instants, the control ticks every 10 ms
+    are awaited like a lockstep simulator awaits its command.  Returns (ticks since the
+    controller knows every sensor's rate (two readings of each), commands answering
+    them, settled time s or None, final position m, final sway amplitude m).
+    """
+    plant = GantryPlant(PlantConfig(), seed=0)
+    end_ns = round(duration_s * 1e9)
+    instants = {}
+    for index, name in enumerate(MEASUREMENT_FIELDS):
+        rate, phase = rates[name]
+        for k in range(int(duration_s * rate) + 1):
+            ns = round((phase + k / rate) * 1e9)
+            if ns <= end_ns:
+                instants.setdefault(ns, set()).add(index)
+    for ns in range(0, end_ns + 1, CONTROL_PERIOD_NS):
+        instants.setdefault(ns, set())
+    gantry.target(target_m)
+    assert spin_until(lambda: controller.target_position_m == target_m)
+    command, t_prev, ticks, answered, settled = 0.0, 0.0, 0, 0, None
+    heard = {}    # sensor -> readings so far
+    for ns in sorted(instants):
+        t = ns * 1e-9
+        if t > t_prev:
+            plant.advance(command, t - t_prev)
+        t_prev = t
+        state = plant.state
+        values = (state.sway_angle_rad, state.trolley_velocity_mps, state.trolley_position_m,
+                  state.cable_length_m)
+        received = controller.input_messages
+        count = len(gantry.commands)
+        gantry.sample(t, values, only=sorted(instants[ns]))
+        assert spin_until(lambda: controller.input_messages == received + len(instants[ns])
+                          and controller.get_clock().now().nanoseconds >= ns)
+        for index in instants[ns]:
+            heard[index] = heard.get(index, 0) + 1
+        if ns % CONTROL_PERIOD_NS == 0:
+            # Answered, or waiting for a sensor (until the controller knows every rate).
+            assert spin_until(lambda: len(gantry.commands) > count or controller.waiting_for)
+            if len(heard) == 4 and min(heard.values()) >= 2:
+                ticks += 1
+                answered += len(gantry.commands) - count
+        command = gantry.commands[-1] if gantry.commands else 0.0
+        if settled is None and gantry.modes[-1] == 'settled':
+            settled = t
+    state = plant.state
+    omega = math.sqrt(9.80665 / state.cable_length_m)
+    sway = state.cable_length_m * math.hypot(state.sway_angle_rad,
+                                             state.sway_rate_radps / omega)
+    return ticks, answered, settled, state.trolley_position_m, sway
+
+
+@pytest.mark.parametrize('rates', [MIXED], ids=['mixed'])
+def test_mixed_rate_sensors_give_one_command_per_control_period_and_settle_as_in_step(
+        rig, rates):
+    controller, gantry, spin_until = rig()
+    ticks, answered, settled, position, sway = run_closed_loop(
+        controller, gantry, spin_until, rates, 3.0, 9.0)
+    # Every tick from 240 ms to 9 s (the cable's second reading, at 237 ms, gives its rate).
+    assert answered == ticks == 877
+    # /diagnostics: the measured rates, and a WARN for the 5 Hz cable (far below 100 Hz).
+    status, keys = latest_diagnostic(gantry, spin_until, 9.0)
+    assert float(keys['input rate_hz ' + interfaces.CABLE_LENGTH.name]) == pytest.approx(5.0)
+    assert float(keys['input rate_hz ' + interfaces.TROLLEY_VELOCITY.name]) == \
+        pytest.approx(200.0)
+    assert status.level == DiagnosticStatus.WARN and interfaces.CABLE_LENGTH.name in \
+        status.message
+    # The same move with every sensor in step with the control clock, as the reference.
+    rig.remove(controller)
+    rig.remove(gantry)
+    rig_controller, rig_gantry, _ = rig()
+    ref_ticks, ref_answered, ref_settled, ref_position, ref_sway = run_closed_loop(
+        rig_controller, rig_gantry, spin_until, IN_STEP, 3.0, 9.0)
+    assert ref_answered == ref_ticks == 900   # from 10 ms: two readings at 0 and 10 ms
+    assert settled is not None and ref_settled is not None
+    assert settled == pytest.approx(ref_settled, rel=0.1)
+    assert position == pytest.approx(3.0, abs=0.02) and sway < 0.03
+    assert ref_position == pytest.approx(3.0, abs=0.02) and ref_sway < 0.03
+
+
+def test_joint_state_in_and_joint_group_velocity_out(rig):
+    controller, gantry, spin_until = rig(
+        command_array_topic='/velocity_controller/commands', input='joint_state',
+        output='joint_group_velocity', trolley_joint='rail', hoist_joint='winch',
+        sway_joint='rope', cable_length_offset_m=12.0, cable_length_scale=-1.0,
+        command_joint_index=1, command_joint_count=3)
+    gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
+    latency_s = 0.015
+    law = AntiSwayController(controller.config)   # the expectation, fed by hand
+    law.set_target(20.0, 0.0)
+    for k in range(3):
+        t = 0.01 * k
+        position, velocity, angle, rate = 0.1 * k, 0.05 * k, 0.001 * k, -0.002 * k
+        msg = JointState(name=['winch', 'rope', 'other', 'rail'],
+                         position=[2.0, angle, 5.0, position],
+                         velocity=[0.0, rate, 0.0, velocity])
+        stamp_ns = round((t - latency_s) * 1e9) if k else 0
+        msg.header.stamp = Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
+        count = len(gantry.arrays)
+        gantry.clock(t)
+        assert spin_until(lambda: controller.get_clock().now().nanoseconds >= round(t * 1e9))
+        gantry.joint_pub.publish(msg)
+        assert spin_until(lambda: len(gantry.arrays) > count)
+        # cable = 12 m - 1 x 2.0 = 10 m; a zero stamp (k = 0) means "now".
+        taken_s = t - latency_s if k else t
+        sample = Sample(sway_angle_rad=Reading(angle, taken_s),
+                        trolley_velocity_mps=Reading(velocity, taken_s),
+                        trolley_position_m=Reading(position, taken_s),
+                        cable_length_m=Reading(10.0, taken_s),
+                        sway_rate_radps=Reading(rate, taken_s))
+        expected = law.step(sample, t)
+        assert spin_until(lambda: len(gantry.states) == k + 1)
+        np.testing.assert_array_equal(gantry.states[k].data, expected.state_vector(),
+                                      err_msg=f'k = {k}')
+        array = gantry.arrays[-1]
+        assert len(array) == 3 and array[0] == array[2] == 0.0
+        assert array[1] == expected.velocity_command_mps
+    assert gantry.arrays[0][1] > 0.0        # the 20 m move starts at +Vmax

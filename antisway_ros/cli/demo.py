@@ -39,7 +39,6 @@ import time
 from typing import List, Optional
 
 import numpy as np
-import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node

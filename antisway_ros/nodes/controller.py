@@ -90,7 +90,7 @@ NODE_PARAMETERS = (
     ParamSpec('joint_state_topic', 'joint_states', 'input joint_state: the JointState topic',
               runtime=False),
     ParamSpec('trolley_joint', 'trolley', 'input joint_state: joint whose position (m) and '
-              'velocity (m/s) are the trolley\'s', runtime=False),
+              "velocity (m/s) are the trolley's", runtime=False),
     ParamSpec('hoist_joint', 'hoist', 'input joint_state: joint whose position gives the '
               'cable length (cable_length_offset_m + cable_length_scale * position)',
               runtime=False),
@@ -120,6 +120,9 @@ PARAMETERS = CONTROLLER_PARAMETERS + NODE_PARAMETERS
 
 #: An input measured slower than this fraction of the control rate is reported WARN.
 SLOW_INPUT_FRACTION = 0.1
+#: On sim time a reading expected this close after a tick (ns) counts as due at it: sim
+#: stamps are exact, but a period estimated from them may be a nanosecond off.
+_DUE_TOLERANCE_NS = 1000
 #: Wait at exit for the final stop command to be acknowledged, s.
 _ACK_TIMEOUT_S = 0.5
 _WARN_PERIOD_S = 1.0
@@ -158,6 +161,7 @@ class ControllerNode(LifecycleNode):
         self._active = False
         self._stopping = False        # deactivated mid-move: braking to rest
         self._pending_tick_ns: Optional[int] = None
+        self._previous_tick_ns: Optional[int] = None
         self._target_m = math.nan
         self._mode: Optional[str] = None
         self._command_mps = 0.0
@@ -165,6 +169,7 @@ class ControllerNode(LifecycleNode):
         self._late_ticks = 0
         self._held_error: Optional[str] = None   # a fault not yet reported as ERROR
         self._started = False         # every sensor heard from since the activation
+        self._commanded = False       # ever active: the drive may be moving on our command
         self._waiting_for: tuple = REQUIRED_MEASUREMENTS
         validate_parameter_updates(self, PARAMETERS, controller_config, self._reconfigure)
 
@@ -219,13 +224,18 @@ class ControllerNode(LifecycleNode):
 
     @property
     def law(self) -> Optional[AntiSwayController]:
-        """Return the law (None while unconfigured)."""
+        """Return the law, or None while unconfigured."""
         return self._law
 
     @property
     def active(self) -> bool:
         """Return True while the node is in the active state."""
         return self._active
+
+    @property
+    def input_messages(self) -> int:
+        """Return the number of sensor messages received."""
+        return self._input.arrivals.count
 
     @property
     def target_position_m(self) -> float:
@@ -273,7 +283,8 @@ class ControllerNode(LifecycleNode):
         self._target_m = math.nan
         self._stopping = False
         self._started = False
-        self._active = True
+        self._previous_tick_ns = None
+        self._active = self._commanded = True
         # On sim time the first tick is now (a lockstep simulator's first sample is
         # answered); in real time the timer's first period.
         self._pending_tick_ns = self._now_ns() if self._sim_time else None
@@ -313,11 +324,14 @@ class ControllerNode(LifecycleNode):
         Command 0 and publish the mode (``fault`` if a fault is latched, else ``idle``).
 
         The exit path of every run (signals, shutdown): waits up to half a second for
-        the command to be acknowledged, so it is not lost with the process.
+        the command to be acknowledged, so it is not lost with the process.  A node
+        that never was active sends nothing (the drive may be another controller's).
         """
         self._control_timer.cancel()
         self._active = self._stopping = False
         self._pending_tick_ns = None
+        if not self._commanded:
+            return
         faulted = self._law is not None and self._law.fault is not None
         self._output.publish(0.0)
         self._command_mps = 0.0
@@ -373,10 +387,19 @@ class ControllerNode(LifecycleNode):
             self._step_if_complete()
 
     # -- the control clock -------------------------------------------------------------
+    @property
+    def waiting_for(self) -> tuple:
+        """Return the inputs a tick on sim time waits for (empty: no tick waiting)."""
+        if self._pending_tick_ns is None:
+            return ()
+        return self._input.arrivals.due(self._now_ns(), self._previous_tick_ns,
+                                        _DUE_TOLERANCE_NS)
+
     def _on_control_tick(self) -> None:
         if self._pending_tick_ns is not None:
             # The last tick's readings never all came (a dropout): step it now, late.
             self._late_ticks += 1
+            self._input.arrivals.give_up(self.waiting_for)
             tick, self._pending_tick_ns = self._pending_tick_ns, None
             self._step(tick, late=True)
         if self._sim_time:
@@ -386,8 +409,7 @@ class ControllerNode(LifecycleNode):
             self._step(self._now_ns(), late=False)
 
     def _step_if_complete(self) -> None:
-        now = self._now_ns()
-        if not self._input.arrivals.due(now, 0.5 * self._period_ns):
+        if not self.waiting_for:
             tick, self._pending_tick_ns = self._pending_tick_ns, None
             self._step(tick, late=False)
 
@@ -395,6 +417,7 @@ class ControllerNode(LifecycleNode):
         if self._law is None or not (self._active or self._stopping):
             return
         t = tick_ns * 1e-9
+        self._previous_tick_ns = tick_ns
         sample = self._input.sample()
         if not self._started:
             # The clock starts with the first reading of every sensor: sensors still

@@ -57,15 +57,22 @@ class ArrivalTracker:
 
     A stream's period is estimated from consecutive arrivals.  A stream is *due* at
     time ``now`` when its next reading is expected by then (last arrival plus one
-    period, within ``tolerance_ns``) or when it has not delivered yet.
+    period, within ``tolerance_ns``) or when it has not delivered yet.  While its
+    period is unknown (one reading so far) it is due if that reading came at or before
+    the previous tick ``previous_ns`` (a stream as fast as the control clock would have
+    delivered again), unless :meth:`give_up` said it is slower: then it is not waited
+    for until its period is known.
     """
 
     def __init__(self, names: Sequence[str]):
         self._last: Dict[str, Optional[int]] = {name: None for name in names}
         self._period: Dict[str, float] = {name: math.nan for name in names}
+        self.count = 0   # messages received, all streams
+        self._slow = set()
 
     def arrived(self, name: str, now_ns: int) -> None:
         """Note a reading of ``name`` arriving at ``now_ns``."""
+        self.count += 1
         last = self._last[name]
         if last is not None and now_ns > last:
             interval = float(now_ns - last)
@@ -74,17 +81,25 @@ class ArrivalTracker:
                                   else period + _PERIOD_GAIN * (interval - period))
         self._last[name] = now_ns
 
-    def due(self, now_ns: int, tolerance_ns: float) -> Tuple[str, ...]:
+    def due(self, now_ns: int, previous_ns: Optional[int],
+            tolerance_ns: float) -> Tuple[str, ...]:
         """Return the streams whose next reading is expected by ``now_ns`` and not in yet."""
         due = []
         for name, last in self._last.items():
             period = self._period[name]
             if last is None:
                 due.append(name)
-            elif last < now_ns and (math.isnan(period)
-                                    or last + period <= now_ns + tolerance_ns):
+            elif math.isnan(period):
+                if (name not in self._slow and previous_ns is not None
+                        and last <= previous_ns):
+                    due.append(name)
+            elif last < now_ns and last + period <= now_ns + tolerance_ns:
                 due.append(name)
         return tuple(due)
+
+    def give_up(self, names: Sequence[str]) -> None:
+        """Stop waiting for streams of unknown period that did not come when due."""
+        self._slow.update(name for name in names if math.isnan(self._period[name]))
 
     def rate_hz(self, name: str) -> float:
         """Return the measured arrival rate of a stream, Hz (NaN: not known yet)."""
@@ -130,7 +145,7 @@ class TopicsInput(_Input):
 
     @property
     def streams(self) -> Tuple[str, ...]:
-        """Return the input streams (topic names) in the order they are documented."""
+        """Return the input streams: the topic names, in the documented order."""
         return tuple(t.name for t in interfaces.MEASUREMENT_TOPICS)
 
     def _on_reading_msg(self, topic: str, field: str, msg: Float64) -> None:
