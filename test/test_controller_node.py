@@ -268,12 +268,16 @@ def test_stale_topic_latches_a_fault_until_reset_unless_auto_resume(rig, auto_re
     assert status.level == DiagnosticStatus.ERROR
     assert 'cable_length_m' in status.message
 
-    t = round(t + 0.01, 6)
-    gantry.sample(t)                           # every sensor again
+    t = round(t + 0.2, 6)                      # past the report's clock
     count = len(gantry.commands)
-    assert spin_until(lambda: len(gantry.commands) > count)
+    advance(controller, gantry, spin_until, t)   # every sensor again
     if auto_resume:                            # today's simulation behaviour: on it goes
-        assert spin_until(lambda: gantry.commands[-1] > 0.0)
+        for _ in range(10):
+            if gantry.commands[-1] > 0.0:
+                break
+            t = round(t + 0.01, 6)
+            advance(controller, gantry, spin_until, t)
+        assert gantry.commands[-1] > 0.0
         return
     # Latched: data back is not enough; the drive stays stopped.
     for _ in range(5):
@@ -591,8 +595,8 @@ def test_mixed_rate_sensors_give_one_command_per_control_period_and_settle_as_in
     assert float(keys['input rate_hz ' + interfaces.CABLE_LENGTH.name]) == pytest.approx(5.0)
     assert float(keys['input rate_hz ' + interfaces.TROLLEY_VELOCITY.name]) == \
         pytest.approx(200.0)
-    assert status.level == DiagnosticStatus.WARN and interfaces.CABLE_LENGTH.name in \
-        status.message
+    assert status.level == DiagnosticStatus.WARN, status.message
+    assert interfaces.CABLE_LENGTH.name in status.message
     # The same move with every sensor in step with the control clock, as the reference.
     rig.remove(controller)
     rig.remove(gantry)

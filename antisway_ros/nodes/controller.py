@@ -54,6 +54,7 @@ dropout) is stepped then with the readings it has, and publishes only a new faul
 """
 
 import math
+import time
 from typing import Optional
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -123,6 +124,10 @@ SLOW_INPUT_FRACTION = 0.1
 #: On sim time a reading expected this close after a tick (ns) counts as due at it: sim
 #: stamps are exact, but a period estimated from them may be a nanosecond off.
 _DUE_TOLERANCE_NS = 1000
+#: autostart: wall time, s, a publisher on the command topic may take to leave the graph
+#: (a node just destroyed) before it counts as a second controller, and the poll period.
+_GRAPH_SETTLE_S = 2.0
+_GRAPH_POLL_S = 0.02
 #: Wait at exit for the final stop command to be acknowledged, s.
 _ACK_TIMEOUT_S = 0.5
 _WARN_PERIOD_S = 1.0
@@ -210,10 +215,19 @@ class ControllerNode(LifecycleNode):
         self._publish_mode(Mode.IDLE.value)
         if values['autostart']:
             self.trigger_configure()
+            # A controller that has just gone (a restart, the previous run in this
+            # process) may stay in the ROS graph for a moment: wait that out before
+            # taking another publisher on the command topic for a second controller.
+            deadline = time.monotonic() + _GRAPH_SETTLE_S
+            while self._output.other_publishers() and time.monotonic() < deadline:
+                time.sleep(_GRAPH_POLL_S)
             self.trigger_activate()
             if not self._active:
-                self.close()
-                raise ParameterError(f'{self.get_name()}: autostart could not activate the '
+                # Its publishers must not outlive the refusal (they would count as a
+                # controller to the next one started).
+                name = self.get_name()
+                self.destroy_node()
+                raise ParameterError(f'{name}: autostart could not activate the '
                                      f'controller: {self._refusal}')
 
     # -- read-only views (for tests and the demo) ---------------------------------------
