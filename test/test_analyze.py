@@ -42,7 +42,7 @@ from antisway_ros.core.scenario import Scenario
 from antisway_ros.core.simulator import run_scenario
 from antisway_ros.nodes.controller import ControllerNode
 from antisway_ros.nodes.recorder import RECORD_QUEUE_DEPTH, RecorderNode
-from antisway_ros.nodes.ros_common import message_class, qos_profile
+from antisway_ros.nodes.ros_common import message_class, publish_when_matched, qos_profile
 from antisway_ros.nodes.sim_gantry import SimGantryNode
 from antisway_ros.plots import MODE_COLORS, RUN_COLORS
 import matplotlib.image
@@ -498,10 +498,11 @@ def test_a_live_sim_time_run_recorded_analyses_to_the_core_runs_metrics(tmp_path
             Parameter('output_dir', value=str(tmp_path)), Parameter('bag_name', value='live'),
             Parameter('use_sim_time', value=True)]))
         controller = add(ControllerNode(context=context, parameter_overrides=[
-            Parameter('use_sim_time', value=True)] + [
+            Parameter('use_sim_time', value=True), Parameter('autostart', value=True)] + [
             Parameter(name, value=value)
             for name, value in scenario.controller.as_dict().items()]))
-        target.publish(std_msgs.msg.Float64(data=2.0))
+        # The target topic is volatile: sent once the controller listens.
+        publish_when_matched(probe, target, std_msgs.msg.Float64(data=2.0))
         spin_until(executor, lambda: controller.target_position_m == 2.0, 'the target')
         sim = add(SimGantryNode(context=context, parameter_overrides=[
             Parameter('scenario', value=str(scenario_file)),

@@ -104,8 +104,9 @@ def test_records_every_topic_with_sim_receive_time_and_the_published_messages(ro
     clock = source.create_publisher(Clock, interfaces.CLOCK.name,
                                     qos_profile(interfaces.CLOCK.qos))
     sent = []  # (topic spec, sim receive time ns, message)
-    # Latched before the recorder exists: transient-local subscriptions still get them.
-    for spec in (interfaces.TARGET_POSITION, interfaces.CONTROLLER_MODE):
+    # Latched before the recorder exists: a transient-local subscription still gets
+    # it (the mode; the target is volatile: a latched target must not start a move).
+    for spec in (interfaces.CONTROLLER_MODE,):
         publishers[spec.name].publish(sample_message(spec, 0))
         sent.append((spec, 0, sample_message(spec, 0)))
 
@@ -114,7 +115,7 @@ def test_records_every_topic_with_sim_receive_time_and_the_published_messages(ro
         Parameter('use_sim_time', value=True)])
     nodes.append(recorder)
     executor.add_node(recorder)
-    spin_until(executor, lambda: recorder.message_count == 2, 'the latched messages')
+    spin_until(executor, lambda: recorder.message_count == 1, 'the latched message')
 
     for k, spec in enumerate(interfaces.RECORDED_TOPICS, start=1):
         t_ns = k * 10_000_000
@@ -145,7 +146,8 @@ def test_records_every_topic_with_sim_receive_time_and_the_published_messages(ro
     assert sorted(got, key=by_topic_and_time) == sorted(expected, key=by_topic_and_time)
     bag = read_bag(tmp_path / 'run')
     assert bag.custom_data['antisway_ros.namespace'] == '/'
-    assert [msg.data for _, msg in bag[interfaces.TARGET_POSITION]] == [0.25, 6.25]
+    k = interfaces.RECORDED_TOPICS.index(interfaces.TARGET_POSITION) + 1
+    assert [msg.data for _, msg in bag[interfaces.TARGET_POSITION]] == [0.25 + k]
 
 
 def test_bag_names_never_reuse_a_folder(tmp_path):

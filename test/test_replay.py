@@ -43,7 +43,7 @@ from antisway_ros.core.simulator import run_closed_loop
 from antisway_ros.nodes.controller import ControllerNode
 from antisway_ros.nodes.recorder import RecorderNode
 from antisway_ros.nodes.replay import ReplayNode
-from antisway_ros.nodes.ros_common import qos_profile
+from antisway_ros.nodes.ros_common import publish_when_matched, qos_profile
 from antisway_ros.nodes.sim_gantry import SimGantryNode
 import numpy as np
 import pytest
@@ -218,7 +218,7 @@ def test_sim_time_lockstep_replay_to_the_controller_node_gets_the_recorded_comma
     context, executor, add = ros
     bag = write_tape(tmp_path / 'run', messages)
     add(ControllerNode(context=context, parameter_overrides=[
-        Parameter('use_sim_time', value=True)]))
+        Parameter('use_sim_time', value=True), Parameter('autostart', value=True)]))
     replay = add(replay_node(context, bag=str(bag), publish_clock=True,
                              record_commands=str(tmp_path / 'commands')))
     executor.spin_until_future_complete(replay.finished, timeout_sec=120.0)
@@ -294,14 +294,19 @@ def test_a_recorded_ros_run_reads_back_as_the_core_simulation_and_replays_identi
     recorder = add(RecorderNode(context=context, parameter_overrides=[
         Parameter('output_dir', value=str(tmp_path)), Parameter('bag_name', value='run'),
         sim_time]))
-    add(ControllerNode(context=context, parameter_overrides=[sim_time]))
-    add(SimGantryNode(context=context, parameter_overrides=[
-        Parameter('use_sim_clock', value=True)]))
+    controller = add(ControllerNode(context=context, parameter_overrides=[
+        sim_time, Parameter('autostart', value=True)]))
     user = add(rclpy.create_node('test_user', context=context))
     target = user.create_publisher(Float64, interfaces.TARGET_POSITION.name,
                                    qos_profile(interfaces.TARGET_POSITION.qos))
-    target.publish(Float64(data=5.0))  # latched: taken up at the first sample
+    # The target topic is volatile: sent once matched, taken before the first sample.
+    publish_when_matched(user, target, Float64(data=5.0))
     give_up = time.monotonic() + 120.0
+    while controller.target_position_m != 5.0:
+        assert time.monotonic() < give_up, 'the controller did not take the target'
+        executor.spin_once(timeout_sec=0.1)
+    add(SimGantryNode(context=context, parameter_overrides=[
+        Parameter('use_sim_clock', value=True)]))
     while recorder.get_clock().now().nanoseconds < ns(DURATION_S):
         assert time.monotonic() < give_up, 'the simulated run did not advance'
         executor.spin_once(timeout_sec=0.1)

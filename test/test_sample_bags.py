@@ -247,7 +247,7 @@ def test_the_replay_node_on_sim_time_gets_the_recorded_commands_back(tmp_path, n
     nodes = []
     try:
         nodes.append(ControllerNode(context=ctx, parameter_overrides=[
-            Parameter('use_sim_time', value=True)] + [
+            Parameter('use_sim_time', value=True), Parameter('autostart', value=True)] + [
             Parameter(k, value=v) for k, v in config_of(live_report(name)).as_dict().items()]))
         nodes.append(ReplayNode(context=ctx, parameter_overrides=[
             Parameter('bag', value=str(SAMPLES / name)),
