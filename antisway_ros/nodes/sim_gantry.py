@@ -20,6 +20,13 @@ RViz markers, and it holds the last velocity command between samples.  During a
 sensor dropout of the scenario (``plant: dropouts``) the angle topic is silent: the
 plant's NaN reading is not published.
 
+Command timeout
+---------------
+A drive that holds its set-point keeps a trolley running when its controller dies.
+With no fresh velocity command for ``command_timeout_s`` (simulated time with
+``use_sim_clock``, else wall time) the drive is commanded 0 (it ramps down at its
+acceleration limit) and a warning says so; the next command is followed again.
+
 Timing modes
 ------------
 * Real time (``use_sim_clock: false``): a wall timer at the sensor rate, stamps from
