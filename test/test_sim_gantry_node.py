@@ -269,3 +269,21 @@ def test_invalid_parameters_raise_naming_the_problem(params, error, named):
                 Parameter(k, value=v) for k, v in params.items()])
     finally:
         ctx.try_shutdown()
+
+
+def test_without_fresh_commands_the_drive_stops_after_the_command_timeout(rig):
+    # The controller answers ten samples with 1 m/s and then falls silent (dies).  An
+    # ideal drive holds 1 m/s until 0.205 s of simulated time without a command have
+    # passed, then stops at once: at most 10 + 21 samples (10 ms each) at 1 m/s.
+    sim, drive, spin_until = rig([1.0] * 10, {
+        **QUIET, **IDEAL_DRIVE, 'use_sim_clock': True, 'lockstep': True,
+        'lockstep_timeout_s': 0.05, 'command_timeout_s': 0.205})
+    assert spin_until(lambda: len(drive.states) >= 60)
+    velocity = [s.velocity[0] for s in drive.states][:60]
+    moving = [k for k, v in enumerate(velocity) if v == 1.0]
+    assert moving and moving == list(range(moving[0], moving[-1] + 1))
+    first_stopped = moving[-1] + 1
+    assert 21 <= len(moving) <= 31
+    assert set(velocity[first_stopped:]) == {0.0}
+    position = [s.position[0] for s in drive.states]
+    assert position[59] == position[first_stopped] == pytest.approx(0.01 * len(moving))
