@@ -176,6 +176,7 @@ class ControllerNode(LifecycleNode):
         self._started = False         # every sensor heard from since the activation
         self._commanded = False       # ever active: the drive may be moving on our command
         self._waiting_for: tuple = REQUIRED_MEASUREMENTS
+        self._refusal = 'not configured'   # why the last configure or activate failed
         validate_parameter_updates(self, PARAMETERS, controller_config, self._reconfigure)
 
         if values['output'] == 'float64':
@@ -203,11 +204,10 @@ class ControllerNode(LifecycleNode):
         self._target_sub = self.create_subscription(
             Float64, interfaces.TARGET_POSITION.name, self._on_target,
             qos_profile(interfaces.TARGET_POSITION.qos))
-        self._services = [
+        self._operator_services = [
             self.create_service(Trigger, '~/stop', self._on_stop),
             self.create_service(Trigger, '~/emergency_stop', self._on_emergency_stop),
-            self.create_service(Trigger, '~/reset_fault', self._on_reset_fault),
-        ] + self._services
+            self.create_service(Trigger, '~/reset_fault', self._on_reset_fault)]
         self._control_timer = self.create_timer(self._period_ns * 1e-9, self._on_control_tick,
                                                 autostart=False)
         self._diagnostics_timer = self.create_timer(1.0 / values['diagnostics_rate_hz'],
@@ -267,8 +267,6 @@ class ControllerNode(LifecycleNode):
         return {} if self._law is None else dict(_rejected(self._law))
 
     # -- lifecycle ---------------------------------------------------------------------
-    _refusal = 'not configured'
-
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Validate the parameters as a whole and build the law."""
         try:
