@@ -132,8 +132,11 @@ def rig():
         # The target topic is volatile: a target sent before discovery would be lost.
         inputs = ([gantry.joint_pub] if overrides.get('input') == 'joint_state'
                   else gantry.reading_pubs)
+        # Both ends of the best-effort sensor topics: a reading sent before the
+        # subscriber has matched its publisher would be lost.
         assert spin_until(lambda: gantry.target_pub.get_subscription_count() > 0 and all(
-            pub.get_subscription_count() > 0 for pub in inputs))
+            pub.get_subscription_count() > 0 for pub in inputs)
+            and controller.inputs_matched())
         return controller, gantry, spin_until
 
     build.context = ctx

@@ -246,6 +246,10 @@ class ControllerNode(LifecycleNode):
         """Return True while the node is in the active state."""
         return self._active
 
+    def inputs_matched(self) -> bool:
+        """Return True once every sensor subscription has a publisher (discovery done)."""
+        return all(sub.get_publisher_count() > 0 for sub in self._input.subscriptions)
+
     @property
     def input_messages(self) -> int:
         """Return the number of sensor messages received."""
