@@ -46,7 +46,6 @@ import time
 from typing import Callable, List, Optional
 
 import numpy as np
-import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -62,7 +61,7 @@ from ..core.metrics import compute_metrics, Metrics, RunSeries
 from ..core.scenario import Scenario
 from ..decisions import Decisions, run_series_from
 from ..nodes.controller import ControllerNode
-from ..nodes.ros_common import qos_profile
+from ..nodes.ros_common import init_error, publish_when_matched, qos_profile
 from ..nodes.sim_gantry import SimGantryNode
 
 __all__ = ['RunObserver', 'InProcessRun', 'RunInterrupted', 'run_in_process',
@@ -143,7 +142,11 @@ class RunObserver(Node):
         while self._pending and self._pending[0][0] <= t + 1e-12:
             position = self._pending.pop(0)[1]
             self.targets_by_sample.append((sample, position))
-            self._target_pub.publish(Float64(data=float(position)))
+            if sample == 0:
+                # Sent before the controller is matched: the target topic is volatile.
+                publish_when_matched(self, self._target_pub, Float64(data=float(position)))
+            else:
+                self._target_pub.publish(Float64(data=float(position)))
 
     def _on_true_state(self, msg: JointState) -> None:
         self.states.append(msg)
@@ -252,7 +255,9 @@ def run_in_process(scenario_path, *, context: Context, until_settled: bool = Tru
     nodes = []
     interrupted = False
     try:
-        controller = ControllerNode(context=context, parameter_overrides=[sim_time] + [
+        controller = ControllerNode(context=context, parameter_overrides=[
+            sim_time, Parameter('autostart', value=True),
+            Parameter('control_rate_hz', value=float(scenario.plant.sensors.rate_hz))] + [
             Parameter(k, value=v) for k, v in scenario.controller.as_dict().items()])
         observer = RunObserver(scenario, context=context)
         nodes += [controller, observer]
@@ -437,6 +442,10 @@ def main(args=None) -> int:
     previous = {signum: signal.signal(signum, lambda signum, _: signals.append(signum))
                 for signum in (signal.SIGINT, signal.SIGTERM)}
     context = Context()
+    error = init_error(['demo'] + ros_args, context=context)
+    if error is not None:
+        print(error, file=sys.stderr)
+        return 2
     try:
         rclpy.init(args=['demo'] + ros_args, context=context)
         run = run_in_process(scenario_path, context=context, until_settled=not options.full,

@@ -53,6 +53,13 @@ unstamped sensor).  A sway-rate sensor shows only in the JointState (sway joint
 velocity).  Lockstep (one sample per command) reads every sensor in step at
 ``sensors.rate_hz`` and says so at start-up.
 
+Command timeout
+---------------
+A drive that holds its set-point keeps a trolley running when its controller dies.
+With no fresh velocity command for ``command_timeout_s`` (simulated time with
+``use_sim_clock``, else wall time) the drive is commanded 0 (it ramps down at its
+acceleration limit) and a warning says so; the next command is followed again.
+
 Timing modes
 ------------
 * Real time (``use_sim_clock: false``): a wall timer at the sensor rate, stamps from
@@ -161,6 +168,11 @@ PARAMETERS = (
               's', 0.0, 60.0, low_open=True, runtime=False),
     ParamSpec('real_time_factor', 1.0, 'Simulated seconds per wall second when not in '
               'lockstep', '', 0.0, 1000.0, low_open=True, runtime=False),
+    ParamSpec('command_timeout_s', 0.5, 'A drive without a fresh velocity command for this long '
+              '(simulated time) ramps to 0 and says so, as a real drive with a command '
+              "timeout does (diff_drive's cmd_vel_timeout): a controller that dies "
+              'mid-move does not leave the trolley running', 's', 0.0, 60.0, low_open=True,
+              runtime=False),
     ParamSpec('marker_every', 5, 'Publish the markers every n-th sample', '', 1, 10000,
               runtime=False),
     ParamSpec('output', 'topics', 'Sensor readings as the four std_msgs/Float64 gantry/* '
@@ -279,6 +291,8 @@ class SimGantryNode(Node):
         self._pending: Optional[float] = None
         self._awaiting = False  # lockstep: a complete sample is out, its command not yet in
         self._timeout_s = values['lockstep_timeout_s']
+        self._command_timeout_s = values['command_timeout_s']
+        self._timed_out = False
 
         self._joint_names = None
         self._measurement_pubs = []
@@ -312,6 +326,7 @@ class SimGantryNode(Node):
 
         wall = self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._created = wall.now()
+        self._last_command_s = self._drive_time_s()
         if self._lockstep:
             self._start_timer = self.create_timer(_START_DELAY_S, self._on_start, clock=wall)
             self._watchdog = self.create_timer(self._timeout_s, self._on_watchdog, clock=wall,
@@ -357,6 +372,12 @@ class SimGantryNode(Node):
         return self._period_s
 
     # -- stepping ----------------------------------------------------------------------
+    def _drive_time_s(self) -> float:
+        """Return the drive's time, s: simulated with use_sim_clock, else the wall clock."""
+        if self._sim_clock:
+            return self._samples * self._period_s
+        return self._wall.now().nanoseconds * 1e-9
+
     def _on_group_command(self, msg: Float64MultiArray) -> None:
         if len(msg.data) <= self._trolley_index:
             self.get_logger().warning(
@@ -374,6 +395,10 @@ class SimGantryNode(Node):
 
     def _take_command(self, velocity_mps: float, quiet: bool = False) -> None:
         self._commands += 1
+        self._last_command_s = self._drive_time_s()
+        if self._timed_out:
+            self._timed_out = False
+            self.get_logger().info('velocity commands are back: the drive follows them again')
         if not math.isfinite(velocity_mps):
             self._ignored_commands += 1
             if not quiet:
@@ -425,6 +450,14 @@ class SimGantryNode(Node):
         # A non-finite command goes to the plant too: it ignores and counts it.
         command = self._pending if self._pending is not None else self._plant.state.command_mps
         self._pending = None
+        silent_s = self._drive_time_s() - self._last_command_s
+        if silent_s > self._command_timeout_s:
+            if not self._timed_out:
+                self._timed_out = True
+                self.get_logger().warning(
+                    f'no velocity command for {silent_s:.3g} s (command_timeout_s = '
+                    f'{self._command_timeout_s:g} s): the drive ramps to 0')
+            command = 0.0
         self._awaiting = False
         self._plant.advance(command, self._period_s)
 
