@@ -28,6 +28,7 @@ from antisway_ros.core.errors import ParameterError
 from antisway_ros.core.law import AntiSwayController, STATE_FIELDS
 from antisway_ros.core.plant import GantryPlant, PlantConfig
 from antisway_ros.core.sample import Reading, Sample
+from antisway_ros.decisions import RECORD_FIELDS
 from antisway_ros.nodes.controller import ControllerNode, main, NODE_PARAMETERS
 from antisway_ros.nodes.ros_common import MEASUREMENT_FIELDS, qos_profile
 from builtin_interfaces.msg import Time
@@ -649,7 +650,7 @@ def test_joint_state_in_and_joint_group_velocity_out(rig):
                         sway_rate_radps=Reading(rate, taken_s))
         expected = law.step(sample, t)
         assert spin_until(lambda: len(gantry.states) == k + 1)
-        np.testing.assert_array_equal(gantry.states[k].data, expected.state_vector(),
+        np.testing.assert_array_equal(gantry.states[k].data[:len(STATE_FIELDS)], expected.state_vector(),
                                       err_msg=f'k = {k}')
         array = gantry.arrays[-1]
         assert len(array) == 3 and array[0] == array[2] == 0.0

@@ -442,12 +442,12 @@ def main(args=None) -> int:
     previous = {signum: signal.signal(signum, lambda signum, _: signals.append(signum))
                 for signum in (signal.SIGINT, signal.SIGTERM)}
     context = Context()
-    error = init_error(['demo'] + ros_args, context=context)
-    if error is not None:
-        print(error, file=sys.stderr)
-        return 2
     try:
-        rclpy.init(args=['demo'] + ros_args, context=context)
+        # rclpy's own start-up error (a params file, a --ros-args flag) in one line.
+        error = init_error(['demo'] + ros_args, context=context)
+        if error is not None:
+            print(error, file=sys.stderr)
+            return 2
         run = run_in_process(scenario_path, context=context, until_settled=not options.full,
                              hold_s=options.hold, record=options.record,
                              output_dir=options.output_dir, bag_name=options.bag_name,

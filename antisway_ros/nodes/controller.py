@@ -462,17 +462,14 @@ class ControllerNode(LifecycleNode):
                                             else ''))
         if late and not (output.mode is Mode.FAULT and not was_faulted):
             return
-        if late:
-            # A new fault on a late tick: the stop and the mode, no state (one state per
-            # answered sample, so a recording pairs states with samples).
-            self._command_mps = 0.0
-            self._output.publish(0.0)
-            self._publish_mode(Mode.FAULT.value)
-            return
         # The record's stamp: the newest reading the step decided on.
         stamp_s = sample.stamp_s
         stamp_ns = tick_ns if not math.isfinite(stamp_s) else int(round(stamp_s * 1e9))
+        # On a late tick only a new fault is published: the stop, with its record (the
+        # record's stamp tells it from the answer to a sample).
         self._publish_output(output, stamp_ns, tick_ns)
+        if late:
+            return
         if self._stopping and output.mode in (Mode.IDLE, Mode.SETTLED) \
                 and output.velocity_command_mps == 0.0:
             self.get_logger().info('load at rest after the deactivate: commanding stopped')

@@ -145,7 +145,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
           sec: 9223372036
         depth: 1
-        durability: transient_local
+        durability: volatile
         history: keep_last
         lifespan:
           nsec: 854775807
