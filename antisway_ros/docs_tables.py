@@ -145,7 +145,7 @@ def results_table(paths) -> str:
     def pct(value):
         return 'n/a' if math.isnan(value) else format(100.0 * value, '+.1f') + ' %'
 
-    rows = ['| scenario | law | transfer time s | bound s | excess | residual sway mm | '
+    rows = ['| scenario | law | transfer time s | three-phase time s | excess | residual sway mm | '
             'position error mm | switchings |', '|---|---|---|---|---|---|---|---|']
     for path in paths:
         scenario = Scenario.load(path)
@@ -154,7 +154,7 @@ def results_table(paths) -> str:
         law = ('drive-aware' if c.drive_compensation else 'paper (ideal relay)') + \
             f', {c.switch_line.replace("_", "-")} lines'
         rows.append(f'| `{scenario.name}` | {law} | {num(m.transfer_time_s)} | '
-                    f'{num(m.bound_s)} | {pct(m.excess_over_bound)} | '
+                    f'{num(m.three_phase_time_s)} | {pct(m.excess_over_three_phase)} | '
                     f'{num(m.residual_sway_m, 1000, ".1f")} | '
                     f'{num(m.position_error_m, 1000, ".1f")} | {m.switch_count} |')
     return '\n'.join(rows)

@@ -61,7 +61,7 @@ SAMPLE_BAGS = REPO_ROOT / 'bags' / 'samples'
 #: Time-derived metrics: the bag stores t_k = k / rate as integer nanoseconds
 #: (builtin_interfaces/Time), so sums and differences of t agree to a few ulps of s.
 TIME_METRICS = ('transfer_time_s', 'start_phase_s', 'cruise_phase_s', 'braking_phase_s',
-                'excess_over_bound')
+                'excess_over_three_phase')
 TIME_ATOL = 1e-12
 PLANT_ARRAYS = ('trolley_position_m', 'trolley_velocity_mps', 'sway_angle_rad',
                 'sway_rate_radps', 'cable_length_m', 'cable_rate_mps')
@@ -305,7 +305,7 @@ def test_options_and_scenario_set_vmax_and_gravity(short_bag, tmp_path, capsys):
         assert analyze.main([str(short_bag), '--json', *options]) == 0
         (bag,) = json.loads(capsys.readouterr().out)['bags']
         assert (bag['v_max_mps'], bag['g_mps2']) == (v_max, g)
-        assert bag['metrics']['bound_s'] == pytest.approx(2.0 / v_max
+        assert bag['metrics']['three_phase_time_s'] == pytest.approx(2.0 / v_max
                                                           + extra * math.sqrt(10.0 / g))
 
 

@@ -31,7 +31,7 @@ QUIET = SensorModel(angle_noise_rad=0.0, velocity_noise_mps=0.0, position_noise_
                     cable_length_noise_m=0.0)
 
 
-def bound_s(distance_m, v_max_mps, cable_m):
+def three_phase_time_s(distance_m, v_max_mps, cable_m):
     """THEORY.md Sec. 4: D/Vmax + 2 (acos(1/4) + acos(7/8) - acos(1/4) + acos(7/8)) tau0."""
     return distance_m / v_max_mps + 4.0 * math.acos(7.0 / 8.0) * math.sqrt(cable_m / G)
 
@@ -40,11 +40,11 @@ def test_nominal_move_meets_the_issue_bounds():
     # 20 m at 1 m/s, 10 m cable, 50 ms lag, 3 m/s^2, sensor noise.
     record = run_scenario(Scenario.load('config/scenarios/nominal_20m.yaml'))
     m = record.metrics
-    assert bound_s(20.0, 1.0, 10.0) == pytest.approx(22.04, abs=0.005)
+    assert three_phase_time_s(20.0, 1.0, 10.0) == pytest.approx(22.04, abs=0.005)
     assert m.settled
     assert m.residual_sway_m < 0.020
     assert m.position_error_m < 0.010
-    assert m.transfer_time_s <= 1.05 * bound_s(20.0, 1.0, 10.0)
+    assert m.transfer_time_s <= 1.05 * three_phase_time_s(20.0, 1.0, 10.0)
     # Start, cruise, braking: two reversals, each in the start and in the braking.
     assert m.switch_count == 4
 

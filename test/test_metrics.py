@@ -58,7 +58,7 @@ def test_transfer_time_residual_and_position_error():
     assert m.residual_sway_m == pytest.approx(0.005, rel=1e-3)
     assert m.position_error_m == pytest.approx(0.0, abs=1e-12)
     assert m.distance_m == 10.0
-    assert m.bound_s == pytest.approx(10.0 + 4 * math.acos(7 / 8) * math.sqrt(L / G))
+    assert m.three_phase_time_s == pytest.approx(10.0 + 4 * math.acos(7 / 8) * math.sqrt(L / G))
     assert m.cruise_phase_s == pytest.approx(10.0, abs=0.011)
 
 

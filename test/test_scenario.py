@@ -187,7 +187,7 @@ def test_simulate_prints_json_metrics_for_every_scenario(path, capsys):
     assert out['scenario'] == Scenario.load(path).name
     metrics = out['metrics']
     for key in ('transfer_time_s', 'residual_sway_m', 'position_error_m', 'switch_count',
-                'bound_s', 'start_phase_s', 'braking_phase_s', 'max_sway_m', 'settled'):
+                'three_phase_time_s', 'start_phase_s', 'braking_phase_s', 'max_sway_m', 'settled'):
         assert key in metrics
 
 

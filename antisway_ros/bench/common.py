@@ -167,8 +167,8 @@ def run_fields(raw: dict) -> dict:
     return {
         'settled': bool(m['settled']),
         'transfer_time_s': finite_or_none(m['transfer_time_s']),
-        'bound_s': finite_or_none(m['bound_s']),
-        'excess_over_bound_pct': finite_or_none(100.0 * m['excess_over_bound']),
+        'three_phase_time_s': finite_or_none(m['three_phase_time_s']),
+        'excess_over_three_phase_pct': finite_or_none(100.0 * m['excess_over_three_phase']),
         'max_sway_m': finite_or_none(m['max_sway_m']),
         'residual_sway_m': finite_or_none(m['residual_sway_m']),
         'position_error_m': finite_or_none(m['position_error_m']),

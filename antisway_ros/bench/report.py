@@ -104,7 +104,7 @@ def _headline(results: dict) -> List[str]:
         rows.append([
             row['label'],
             _f(row['transfer_time_s']) + ('' if row['settled'] else ' (did not settle)'),
-            _f(row['excess_over_bound_pct'], '+.1f', unit=' %'),
+            _f(row['excess_over_three_phase_pct'], '+.1f', unit=' %'),
             _f(row['residual_sway_m'], '.1f', 1000.0),
             _f(row['position_error_m'], '.1f', 1000.0),
             _break_summary(rob, row['method']) if rob else 'n/a',
@@ -113,7 +113,7 @@ def _headline(results: dict) -> List[str]:
     lines = ['## Summary', '',
              f"Reference move `{sc['name']}` ({sc['distance_m']:g} m at {sc['v_max_mps']:g} m/s, "
              f"{sc['cable_length_m']:g} m cable, bound D/Vmax + 2.0215 τ0 = "
-             f"{alt['rows'][0]['bound_s']:.2f} s), and where each method breaks in the "
+             f"{alt['rows'][0]['three_phase_time_s']:.2f} s), and where each method breaks in the "
              'robustness sweeps (not settling, or sway above 50 mm once at rest):', '']
     lines += _table(['method', 'transfer time (s)', 'over the bound', 'residual sway (mm)',
                      'position error (mm)', 'breaks at'], rows)
@@ -257,7 +257,7 @@ def _alternatives(alt: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List
     rows = []
     for r in alt['rows']:
         rows.append([r['label'], 'yes' if r['settled'] else '**no**', _f(r['transfer_time_s']),
-                     _f(r['bound_s']), _f(r['excess_over_bound_pct'], '+.1f', unit=' %'),
+                     _f(r['three_phase_time_s']), _f(r['excess_over_three_phase_pct'], '+.1f', unit=' %'),
                      _f(r['max_sway_m'], '.0f', 1000.0), _f(r['residual_sway_m'], '.1f', 1000.0),
                      _f(r['sway_at_rest_m'], '.1f', 1000.0),
                      _f(r['position_error_m'], '.1f', 1000.0), str(r['switch_count']),
@@ -347,7 +347,7 @@ def _robustness(rob: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[s
                 case = next(c for c in sweep['cases'] if c['value'] == value
                             and c['method'] == key and c['drive_model'] == drive)
                 text = (f"{_f(case['sway_at_rest_m'], '.0f', 1000.0)} mm / "
-                        f"{_f(case['excess_over_bound_pct'], '+.0f', unit=' %')}")
+                        f"{_f(case['excess_over_three_phase_pct'], '+.0f', unit=' %')}")
                 row.append(('✗ ' if case['broken'] else '') + text)
             rows.append(row)
         lines += ['Sway amplitude at rest / transfer time over the bound (✗ = breaks; n/a: '

@@ -307,8 +307,8 @@ def plot_robustness(section: dict, out_dir: Path) -> List[str]:
                 residual = np.array([1000.0 * (c['sway_at_rest_m'] if c['sway_at_rest_m']
                                                is not None else c['final_amplitude_m'])
                                      for c in rows])
-                excess = np.array([np.nan if c['excess_over_bound_pct'] is None
-                                   else c['excess_over_bound_pct'] for c in rows])
+                excess = np.array([np.nan if c['excess_over_three_phase_pct'] is None
+                                   else c['excess_over_three_phase_pct'] for c in rows])
                 error = np.array([np.nan if c['position_error_m'] is None
                                   else 1000.0 * c['position_error_m'] for c in rows])
                 axes[0].plot(x, np.maximum(residual, 0.1), label=label, **style)

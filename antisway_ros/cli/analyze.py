@@ -259,8 +259,8 @@ def analyze_bag(path, *, v_max_mps: float = _V_MAX.default, g_mps2: float = _G.d
 _TABLE_ROWS = (
     ('distance, m', 'distance_m', 1.0, '.3f'),
     ('transfer time, s', 'transfer_time_s', 1.0, '.2f'),
-    ('  bound D/Vmax + 2.0215 tau0, s', 'bound_s', 1.0, '.2f'),
-    ('  excess over the bound, %', 'excess_over_bound', 100.0, '.2f'),
+    ('  three-phase time D/Vmax + 2.0215 tau0, s', 'three_phase_time_s', 1.0, '.2f'),
+    ('  excess over the three-phase time, %', 'excess_over_three_phase', 100.0, '.2f'),
     ('  ZV shaper D/Vmax + pi tau0, s', 'zv_time_s', 1.0, '.2f'),
     ('start phase, s', 'start_phase_s', 1.0, '.2f'),
     ('cruise phase, s', 'cruise_phase_s', 1.0, '.2f'),

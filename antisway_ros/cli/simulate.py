@@ -20,7 +20,8 @@ table, or with ``--json`` as one JSON object::
     {"scenario": name, "source": file, "controller": {parameters},
      "metrics": {distance_m, transfer_time_s, start_phase_s, cruise_phase_s,
                  braking_phase_s, max_sway_m, residual_sway_m, position_error_m,
-                 switch_count, bound_s, zv_time_s, excess_over_bound, settled},
+                 switch_count, three_phase_time_s, zv_time_s, excess_over_three_phase,
+                 settled},
      "rejected_commands": n}
 
 NaN values (for example a run that never settles) are written as null.  Exit status:
@@ -57,8 +58,8 @@ def format_metrics(name: str, metrics: dict) -> str:
     rows = [
         ('distance', metrics['distance_m'], 'm', '.3f'),
         ('transfer time', metrics['transfer_time_s'], 's', '.2f'),
-        ('  bound D/Vmax + 2.0215 tau0', metrics['bound_s'], 's', '.2f'),
-        ('  excess over the bound', 100.0 * metrics['excess_over_bound'], '%', '.2f'),
+        ('  three-phase time D/Vmax + 2.0215 tau0', metrics['three_phase_time_s'], 's', '.2f'),
+        ('  excess over the three-phase time', 100.0 * metrics['excess_over_three_phase'], '%', '.2f'),
         ('start phase', metrics['start_phase_s'], 's', '.2f'),
         ('cruise phase', metrics['cruise_phase_s'], 's', '.2f'),
         ('braking phase', metrics['braking_phase_s'], 's', '.2f'),

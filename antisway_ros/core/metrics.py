@@ -31,8 +31,12 @@ Definitions (all from the time series; units in the names):
   its last command); NaN if it never comes to rest.
 * **position_error_m** — |trolley position - target| at the end of the run.
 * **switch_count** — reversals of the command sign (+v to -v or back).
-* **bound_s** — THEORY.md's time of the 3-phase motion, ``D/Vmax + 2.0215 tau0``, the
-  lower bound for long moves; **zv_time_s** ``D/Vmax + pi tau0`` for comparison.
+* **three_phase_time_s** — THEORY.md's time of the paper's 3-phase motion (start,
+  sway-free cruise, braking), ``D/Vmax + 2.0215 tau0``: a reference, *not* a lower
+  bound (a velocity-bounded motion may beat it by letting the load swing during the
+  move; the true minimum rest-to-rest time is
+  :func:`antisway_ros.core.rest_to_rest.minimum_time_move`); **excess_over_three_phase**
+  the transfer time over it, minus 1; **zv_time_s** ``D/Vmax + pi tau0`` for comparison.
 """
 
 from dataclasses import asdict, dataclass, field
@@ -195,9 +199,9 @@ class Metrics:
     residual_sway_m: float
     position_error_m: float
     switch_count: int
-    bound_s: float
+    three_phase_time_s: float
     zv_time_s: float
-    excess_over_bound: float
+    excess_over_three_phase: float
     settled: bool
 
     def as_dict(self) -> Dict[str, float]:
@@ -243,7 +247,7 @@ def compute_metrics(series: RunSeries,
     signs = np.sign(series.command_mps[series.command_mps != 0.0])
     switches = int(np.count_nonzero(np.diff(signs) != 0)) if len(signs) > 1 else 0
     tau0 = math.sqrt(series.cable_length_m[k0] / series.g_mps2)
-    bound = distance / series.v_max_mps + THREE_PHASE_EXTRA * tau0
+    three_phase = distance / series.v_max_mps + THREE_PHASE_EXTRA * tau0
     return Metrics(
         distance_m=distance,
         transfer_time_s=transfer,
@@ -254,9 +258,10 @@ def compute_metrics(series: RunSeries,
         residual_sway_m=residual,
         position_error_m=float(abs(x[-1] - target)),
         switch_count=switches,
-        bound_s=bound,
+        three_phase_time_s=three_phase,
         zv_time_s=distance / series.v_max_mps + math.pi * tau0,
-        excess_over_bound=transfer / bound - 1.0 if settled and bound > 0 else math.nan,
+        excess_over_three_phase=(transfer / three_phase - 1.0 if settled and three_phase > 0
+                                 else math.nan),
         settled=bool(settled),
     )
 
