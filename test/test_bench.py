@@ -24,11 +24,15 @@ import math
 from pathlib import Path
 import re
 
-from antisway_ros.bench.alternatives import METHOD_KEYS
+from antisway_ros.bench.alternatives import false_settled_samples, METHOD_KEYS, TimedController
 from antisway_ros.bench.common import BenchSettings, DEFAULT_SCENARIO
+from antisway_ros.bench.families import family_cases, MIXED_RATES
+from antisway_ros.bench.limits import ISSUE_SOLVER_T_STAR, limit_cases
 from antisway_ros.bench.robustness import SWEEPS
 from antisway_ros.bench.runner import RESULTS_NAME, run_benchmarks
 from antisway_ros.cli.bench import main
+from antisway_ros.core.metrics import RunSeries
+import numpy as np
 import pytest
 
 G = 9.80665
@@ -55,14 +59,21 @@ def test_writes_the_markdown_json_and_every_plot_it_links(bench):
     markdown = (root / 'BENCHMARKS.md').read_text(encoding='utf-8')
     written = _strict((root / 'docs' / 'bench' / RESULTS_NAME).read_text(encoding='utf-8'))
     assert written == results
-    assert set(written) == {'meta', 'optimality', 'alternatives', 'robustness', 'compute'}
+    assert set(written) == {'meta', 'optimality', 'alternatives', 'robustness', 'compute',
+                            'families', 'limits', 'mixed_rate'}
     links = re.findall(r'!\[[^\]]*\]\(([^)]+\.png)\)', markdown)
-    assert len(links) == 4 + len(SWEEPS)
+    assert len(links) == 6 + len(SWEEPS)
     for link in links:
         assert (root / link).is_file(), link
     for heading in ('## 1. Optimality', '## 2. Against the alternatives',
-                    '## 3. Robustness', '## 4. Computational figures'):
+                    '## 3. Off-model cranes', '## 4. Rest to rest: the limit T*',
+                    '## 5. Mixed-rate sensors', '## 6. Robustness sweeps',
+                    '## 7. Computational figures'):
         assert heading in markdown
+    # "bound" is gone: the paper's time is the three-phase time, the limit is T*.
+    text = json.dumps(written)
+    assert '"bound_s"' not in text and '"excess_over_bound' not in text
+    assert 'over the bound' not in markdown and 'bound (s)' not in markdown
 
 
 def test_json_sections_hold_every_method_sweep_and_figure(bench):
@@ -134,3 +145,99 @@ def test_bad_arguments_exit_with_status_2(argv, capsys):
         main(argv)
     assert exit_info.value.code == 2
     assert 'must be an integer' in capsys.readouterr().err
+
+
+def test_every_family_case_and_limit_move_is_in_the_results(bench):
+    _, results = bench
+    rows = results['families']['rows']
+    assert [(r['family'], r['label']) for r in rows] == [
+        (c.family, c.label) for c in family_cases('tiny')]
+    assert rows[0]['family'] == 'nominal'
+    for row in rows:
+        for run in (row['law'], row['zv']):
+            assert run['settled'] == (run['transfer_time_s'] is not None)
+        # The ratio is the two transfer times' quotient, where both settled.
+        if row['law_over_zv'] is not None:
+            assert row['law_over_zv'] == pytest.approx(
+                row['law']['transfer_time_s'] / row['zv']['transfer_time_s'])
+        assert row['step_cpu_us']['count'] > 0
+    summary = results['families']['summary']
+    assert summary['cases'] == len(rows)
+    assert summary['law_settled'] == sum(r['law']['settled'] for r in rows)
+    moves = [(r['distance_m'], r['cable_length_m'], r['v_max_mps'])
+             for r in results['limits']['rows']]
+    assert moves == limit_cases('tiny')
+
+
+def test_t_star_matches_the_independent_solver_and_the_velocity_bound(bench):
+    _, results = bench
+    for row in results['limits']['rows']:
+        d, length, v = row['distance_m'], row['cable_length_m'], row['v_max_mps']
+        t_star = row['t_star_s']
+        # Issue 11's solver (its own discretisation and LP) found these to 0.01 s.
+        expected = ISSUE_SOLVER_T_STAR.get((d, length, v))
+        if expected is not None:
+            assert t_star == pytest.approx(expected, abs=0.015)
+        # Any velocity-bounded motion: T - D/Vmax >= 2 |sin(w T / 2)| / w (issue 11).
+        w = math.sqrt(G / length)
+        assert t_star - d / v >= 2.0 * abs(math.sin(w * t_star / 2.0)) / w - 1e-6
+        assert row['lower_bound_s'] <= t_star
+        # The three-phase motion is admissible on an ideal drive, not a bound: here it is
+        # slower than the limit.
+        assert row['three_phase_formula_s'] > t_star
+
+
+def test_mixed_rate_rows_get_the_readings_at_the_sensor_rates(bench):
+    _, results = bench
+    rows = results['mixed_rate']['rows']
+    in_step, mixed = rows[0], rows[1]
+    assert set(in_step['readings_hz'].values()) == {pytest.approx(100.0, rel=0.01)}
+    angle, velocity, position, cable = MIXED_RATES[0]
+    expected = {'sway_angle_rad': angle, 'trolley_velocity_mps': velocity,
+                'trolley_position_m': position, 'cable_length_m': cable}
+    for name, rate in expected.items():
+        assert mixed['readings_hz'][name] == pytest.approx(rate, rel=0.01), name
+    # One command per control period whatever the sensors do.
+    assert mixed['command_rate_hz'] == pytest.approx(100.0, rel=0.01)
+
+
+def _series(position_m, amplitude_m, modes):
+    n = len(modes)
+    length = 10.0
+    # A sway at a turning point: amplitude = L sin(theta) (no rate), exact energy aside.
+    theta = np.arcsin(np.asarray(amplitude_m, dtype=float) / length)
+    return RunSeries(t=np.arange(n) * 0.01, trolley_position_m=np.asarray(position_m, float),
+                     trolley_velocity_mps=np.zeros(n), sway_angle_rad=theta,
+                     sway_rate_radps=np.zeros(n), cable_length_m=np.full(n, length),
+                     cable_rate_mps=np.zeros(n), command_mps=np.zeros(n),
+                     mode=np.array(modes), target_position_m=np.full(n, 20.0),
+                     g_mps2=G, v_max_mps=1.0)
+
+
+def test_false_settled_counts_only_settled_samples_outside_the_tolerances():
+    modes = ['braking', 'settled', 'settled', 'settled', 'settled']
+    position = [19.0, 20.015, 20.005, 20.0, 20.0]   # 15 mm off in the first settled sample
+    amplitude = [0.5, 0.0, 0.0, 0.03, 0.001]        # 30 mm of sway in the third
+    assert false_settled_samples(_series(position, amplitude, modes), 0.01, 0.02) == 2
+    assert false_settled_samples(_series(position, amplitude, modes), 0.02, 0.04) == 0
+
+
+class _PlansEverything:
+    """A controller that says each step was all inline planning."""
+
+    plan_times_s = (1.5,)
+    planning_in_step_s = 3600.0
+
+    def set_target(self, position_m, t):
+        pass
+
+    def step(self, measurements, t):
+        return measurements
+
+
+def test_timed_controller_takes_inline_planning_out_of_the_step():
+    timer = TimedController(_PlansEverything())
+    assert timer.step('sample', 0.0) == 'sample'
+    summary = timer.summary()
+    assert timer.cpu_s == [0.0] and timer.wall_s == [0.0]
+    assert summary['plan_times_s'] == [1.5]

@@ -22,6 +22,12 @@ command), which writes ``BENCHMARKS.md``, PNG plots and the raw results as JSON:
   lines against the LP minimum time (:mod:`antisway_ros.core.minimum_time`);
 * :mod:`.alternatives` — no anti-sway, ZV and ZVD shapers, the paper's law and this
   project's law on the reference move, on the nonlinear simulator;
+* :mod:`.families` — this law against the ZV shaper on cranes unlike the law's model
+  (S-curve and mismatched drives, late angle readings, hook + load, accelerations,
+  speeds, long moves, hoisting while braking, absurd readings), and mixed-rate sensors;
+* :mod:`.limits` — the true minimum rest-to-rest time T* (the LP of
+  :mod:`antisway_ros.core.rest_to_rest`) against the ``minimum_time`` and
+  ``three_phase`` strategies and the ZV shaper;
 * :mod:`.robustness` — sweeps of cable length, speed, distance, hoisting, drive, sensors,
   control rate and disturbances, and where each method breaks;
 * :mod:`.compute` — law step time, simulator speed, ROS node latency, bag throughput.

@@ -32,7 +32,7 @@ from typing import Callable, Dict, List
 
 import numpy as np
 
-from .common import finite_or_none, run_fields
+from .common import finite_or_none, percentile_summary, run_fields
 from ..core.config import ControllerConfig
 from ..core.law import AntiSwayController
 from ..core.metrics import sway_amplitude
@@ -40,8 +40,9 @@ from ..core.scenario import Scenario
 from ..core.shapers import VelocityStep, ZVDShaper, ZVShaper
 from ..core.simulator import run_scenario
 
-__all__ = ['Method', 'METHODS', 'METHOD_KEYS', 'LAW_KEYS', 'RecordingController', 'run_case',
-           'run_alternatives', 'plot_alternatives', 'sway_at_rest']
+__all__ = ['Method', 'METHODS', 'METHOD_KEYS', 'LAW_KEYS', 'RecordingController',
+           'TimedController', 'run_case', 'run_alternatives', 'plot_alternatives',
+           'sway_at_rest', 'false_settled_samples']
 
 
 @dataclass(frozen=True)
@@ -104,6 +105,61 @@ class RecordingController:
         return self.inner.step(measurements, t)
 
 
+class TimedController:
+    """
+    Pass-through to a controller that times every ``step``.
+
+    Two clocks per step: ``time.thread_time`` (CPU time of this thread: what the step
+    costs, not counting the time the shared machine gave to other processes) and
+    ``time.perf_counter`` (wall).  A law that plans inline (``planning_in_step_s``)
+    has that planning time subtracted from both, so the figures are the control step
+    alone; the planning is reported from the law's ``plan_times_s``.  A step whose
+    CPU time is below the planning's wall time counts as 0 (the planning took more
+    wall time than CPU time: it was preempted).
+    """
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.cpu_s: List[float] = []
+        self.wall_s: List[float] = []
+
+    def set_target(self, position_m: float, t: float) -> None:
+        """Forward a target (m) given at t (s)."""
+        self.inner.set_target(position_m, t)
+
+    def step(self, measurements, t: float):
+        """Time and forward one sample at t (s)."""
+        cpu0, wall0 = time.thread_time(), time.perf_counter()
+        out = self.inner.step(measurements, t)
+        wall = time.perf_counter() - wall0
+        cpu = time.thread_time() - cpu0
+        planning = getattr(self.inner, 'planning_in_step_s', 0.0)
+        self.cpu_s.append(max(0.0, cpu - planning))
+        self.wall_s.append(max(0.0, wall - planning))
+        return out
+
+    def summary(self) -> dict:
+        """Return the step times (µs: median, p99, max, ...) and the plan times (s)."""
+        plans = [float(v) for v in getattr(self.inner, 'plan_times_s', ())]
+        return {'cpu_us': percentile_summary(self.cpu_s, 1e6),
+                'wall_us': percentile_summary(self.wall_s, 1e6),
+                'plan_times_s': plans}
+
+
+def false_settled_samples(series, position_tolerance_m: float,
+                          sway_tolerance_m: float) -> int:
+    """
+    Return how many samples the controller reported ``settled`` while the load was not.
+
+    Not settled: the trolley farther than ``position_tolerance_m`` (m) from the target
+    or the sway amplitude (true state) above ``sway_tolerance_m`` (m).
+    """
+    reported = series.mode == 'settled'
+    wrong = ((np.abs(series.trolley_position_m - series.target_position_m)
+              > position_tolerance_m) | (sway_amplitude(series) > sway_tolerance_m))
+    return int(np.count_nonzero(reported & wrong))
+
+
 def sway_at_rest(series) -> float:
     """
     Return the largest sway amplitude, m, once the trolley is at rest for good (NaN: never).
@@ -126,22 +182,40 @@ def run_case(job) -> dict:
     Run one method on one scenario (worker process).
 
     ``job`` is (scenario dict, scenario name, method key, options); options may hold
-    ``record`` (keep the law's inputs for the step-time replay) and ``series`` (return
-    the time series for plots).  Returns the metrics and the run's wall time.
+    ``record`` (keep the law's inputs for the step-time replay), ``series`` (return
+    the time series for plots) and ``time_steps`` (time every step: ``step_times``,
+    see :class:`TimedController`).  Returns the metrics, the run's wall time, the
+    samples in which the controller reported ``settled`` wrongly, the peak sway
+    amplitude after the target and the readings delivered per measurement.
     """
     data, name, key, options = job
     scenario = Scenario.from_dict(data, default_name=name)
     controller = method(key).build(scenario.controller)
     recorder = RecordingController(controller) if options.get('record') else None
+    timer = TimedController(recorder or controller) if options.get('time_steps') else None
     start = time.perf_counter()
-    record = run_scenario(scenario, recorder or controller)
+    try:
+        record = run_scenario(scenario, timer or recorder or controller)
+    finally:
+        if hasattr(controller, 'close'):
+            controller.close()
     wall = time.perf_counter() - start
+    series = record.series
+    amplitude = sway_amplitude(series)
+    after_target = np.isfinite(series.target_position_m)
     out = {'method': key, 'metrics': record.metrics.as_dict(),
            'rejected_commands': record.rejected_commands, 'wall_s': wall,
            'simulated_s': scenario.duration_s,
-           'samples': int(len(record.series.t)),
-           'final_amplitude_m': float(sway_amplitude(record.series)[-1]),
-           'sway_at_rest_m': sway_at_rest(record.series)}
+           'samples': int(len(series.t)),
+           'final_amplitude_m': float(amplitude[-1]),
+           'sway_at_rest_m': sway_at_rest(series),
+           'peak_amplitude_m': float(np.max(amplitude[after_target])),
+           'false_settled_samples': false_settled_samples(
+               series, scenario.position_tolerance_m, scenario.sway_tolerance_m),
+           'final_mode': str(series.mode[-1]),
+           'readings_delivered': dict(record.readings_delivered)}
+    if timer is not None:
+        out['step_times'] = timer.summary()
     if recorder is not None:
         out['events'] = recorder.events
     if options.get('series'):

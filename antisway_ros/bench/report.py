@@ -112,11 +112,38 @@ def _headline(results: dict) -> List[str]:
     sc = alt['scenario']
     lines = ['## Summary', '',
              f"Reference move `{sc['name']}` ({sc['distance_m']:g} m at {sc['v_max_mps']:g} m/s, "
-             f"{sc['cable_length_m']:g} m cable, bound D/Vmax + 2.0215 τ0 = "
-             f"{alt['rows'][0]['three_phase_time_s']:.2f} s), and where each method breaks in the "
-             'robustness sweeps (not settling, or sway above 50 mm once at rest):', '']
-    lines += _table(['method', 'transfer time (s)', 'over the bound', 'residual sway (mm)',
+             f"{sc['cable_length_m']:g} m cable, three-phase time D/Vmax + 2.0215 τ0 = "
+             f"{alt['rows'][0]['three_phase_time_s']:.2f} s — the paper's motion, not a "
+             'lower bound: the limit T* is in section 4), and where each method breaks in the '
+             'robustness sweeps of section 6 (not settling, or sway above 50 mm once at '
+             'rest):', '']
+    lines += _table(['method', 'transfer time (s)', 'over the three-phase time',
+                     'residual sway (mm)',
                      'position error (mm)', 'breaks at'], rows)
+    fam = results.get('families')
+    if fam:
+        f = fam['summary']
+        lines += [
+            f"**Off-model cranes** (section 3, {f['cases']} cases: S-curve drives, drive "
+            'mismatch, angle latency, hook + load, accelerations, Vmax, long moves, hoisting '
+            f"during braking, absurd readings): this law settles in {f['law_settled']} "
+            f"(ZV {f['zv_settled']}), reports `settled` falsely in "
+            f"{f['law_false_settled_cases']}, is no slower than ZV in "
+            f"{f['law_not_above_zv_pct']:.0f} % of the cases, at most "
+            f"{_f(f['max_law_over_zv'], '.3f')} × ZV's time; {len(f['failures'])} failing "
+            f"case(s). Control step: median {_f(f['step_cpu_us']['median'], '.0f')} µs, worst "
+            f"p99 {_f(f['step_cpu_us']['p99'], '.0f')} µs, max "
+            f"{_f(f['step_cpu_us']['max'], '.0f')} µs (CPU time, planning apart).", '']
+    lim = results.get('limits')
+    if lim:
+        s = lim['summary']
+        lines += [
+            f"**The limit T\\*** (section 4, {s['cases']} moves): `minimum_time` within "
+            f"max(2 %, 0.1 s) of T\\* in {s['minimum_time_within_target']}; under the "
+            'three-phase peak sway no slower than `three_phase` in '
+            f"{s['limited_not_slower']}. Planning: median "
+            f"{_f(s['plan_time_s'].get('median'), '.2f')} s, max "
+            f"{_f(s['plan_time_s'].get('max'), '.2f')} s.", '']
     opt = results.get('optimality')
     if opt:
         rows = []
@@ -248,8 +275,9 @@ def _alternatives(alt: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List
         'compensation on), each with the exact and the piecewise-linear lines. Metrics from '
         '`metrics.compute_metrics`: transfer time from the target until the trolley stays '
         f"within {1000 * sc['position_tolerance_m']:g} mm of it, at rest, with sway amplitude "
-        f"below {1000 * sc['sway_tolerance_m']:g} mm; the bound is D/Vmax + 2.0215 τ0 (the "
-        'three-phase motion, THEORY.md §4); max sway |L sin θ| after the target; residual '
+        f"below {1000 * sc['sway_tolerance_m']:g} mm; the three-phase time is D/Vmax + "
+        "2.0215 τ0 (the paper's three-phase motion, THEORY.md §4: a reference, not a lower "
+        'bound); max sway |L sin θ| after the target; residual '
         "sway = largest amplitude A = sqrt((L sin θ)² + (L θ'/ω)²) once the trolley is at "
         'rest for good (command 0, |V| ≤ 0.1 % Vmax to the end: `Metrics.residual_sway_m`; '
         "the column sway at rest is the bench's own computation of the same, a cross-check); "
@@ -257,12 +285,14 @@ def _alternatives(alt: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List
     rows = []
     for r in alt['rows']:
         rows.append([r['label'], 'yes' if r['settled'] else '**no**', _f(r['transfer_time_s']),
-                     _f(r['three_phase_time_s']), _f(r['excess_over_three_phase_pct'], '+.1f', unit=' %'),
+                     _f(r['three_phase_time_s']),
+                     _f(r['excess_over_three_phase_pct'], '+.1f', unit=' %'),
                      _f(r['max_sway_m'], '.0f', 1000.0), _f(r['residual_sway_m'], '.1f', 1000.0),
                      _f(r['sway_at_rest_m'], '.1f', 1000.0),
                      _f(r['position_error_m'], '.1f', 1000.0), str(r['switch_count']),
                      _f(r['start_phase_s'], '.2f')])
-    lines += _table(['method', 'settled', 'transfer time (s)', 'bound (s)', 'over the bound',
+    lines += _table(['method', 'settled', 'transfer time (s)', 'three-phase time (s)',
+                     'over the three-phase time',
                      'max sway (mm)', 'residual sway (mm)', 'sway at rest (mm)',
                      'position error (mm)', 'switches', 'time in start mode (s)'], rows)
     for r in alt['rows']:
@@ -294,7 +324,7 @@ def _identical_lines(rob: dict) -> tuple:
 def _robustness(rob: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str]:
     m = rob['method']
     lines = [
-        '## 3. Robustness: where each method breaks', '',
+        '## 6. Robustness sweeps: where each method breaks', '',
         '**How measured.** The reference move with one parameter changed at a time, every '
         'method on each case with the same noise seed '
         f"({m['noise_seed']}); {rob['runs']} runs, {rob['cpu_s']:.0f} s of CPU. Run length: "
@@ -304,8 +334,9 @@ def _robustness(rob: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[s
         'acceleration-limit sweeps the laws run *matched* (the controller is told the '
         "plant's drive, as a scenario file does by default) and *mismatched* (the "
         'controller keeps its default 50 ms / 3 m/s² model; dashed lines); the shapers use '
-        'no drive model. The transfer-time excess is over D/Vmax + 2.0215 τ0 at the initial '
-        'cable length. The sway at rest is the largest amplitude once the trolley is at '
+        'no drive model. The transfer-time excess is over the three-phase time D/Vmax + '
+        '2.0215 τ0 at the initial cable length. The sway at rest is the largest amplitude '
+        'once the trolley is at '
         'rest for good, as `Metrics.residual_sway_m` defines it.', '']
     header = ['sweep'] + [method(k).label for k in METHOD_KEYS]
     rows = []
@@ -350,14 +381,15 @@ def _robustness(rob: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[s
                         f"{_f(case['excess_over_three_phase_pct'], '+.0f', unit=' %')}")
                 row.append(('✗ ' if case['broken'] else '') + text)
             rows.append(row)
-        lines += ['Sway amplitude at rest / transfer time over the bound (✗ = breaks; n/a: '
+        lines += ['Sway amplitude at rest / transfer time over the three-phase time (✗ = '
+                  'breaks; n/a: '
                   'never at rest, or never settled):', '']
         lines += _table(header, rows)
     return lines
 
 
 def _compute(comp: dict) -> List[str]:
-    lines = ['## 4. Computational figures', '']
+    lines = ['## 7. Computational figures', '']
     steps = comp.get('law_step', {})
     if steps:
         lines += [
@@ -437,6 +469,175 @@ def _compute(comp: dict) -> List[str]:
     return lines
 
 
+def _mm(value) -> str:
+    return _f(value, '.1f', 1000.0)
+
+
+def _run_text(run: dict) -> str:
+    """Transfer time of a run, or why there is none."""
+    if run['settled']:
+        return _f(run['transfer_time_s'])
+    return '**not settled**'
+
+
+def _families(fam: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str]:
+    s = fam['summary']
+    nominal = s['nominal']
+    steps = s['step_cpu_us']
+    plan = s['plan_time_s']
+    lines = [
+        '## 3. Off-model cranes: this law against the ZV shaper', '',
+        '**How measured.** The reference move (20 m at 1 m/s, 10 m cable, noise, seed 1) '
+        "with one family's change per case, on the nonlinear simulator, run by this law "
+        '(default configuration: `strategy: three_phase`, drive identification on) and by '
+        'the open-loop ZV shaper on the same plant, noise and seed (`bench/families.py`): '
+        'S-curve drives (jerk limit told to the controller); drive mismatch (the true '
+        "drive's acceleration and lag differ from the controller's 3 m/s² / 50 ms "
+        'setting); angle latency (stamped readings, whose age the law sees; or unstamped '
+        'with `angle_latency_s` told); hook + load (the controller told the rigging); '
+        'acceleration and Vmax (matched); long moves; hoisting or lowering through the '
+        "braking; absurd single readings (issue 8's five, each alone and all together). "
+        'Run length: 0.5 s + D/Vmax + 3 pendulum periods + 4 ramp times + 10 lags + 10 s '
+        '(+10 s with rigging). *Settled*: the metrics of the run (within 10 mm of the '
+        'target, at rest, sway amplitude ≤ 20 mm, to the end of the run). *False settled*: '
+        "samples in which the controller's mode was `settled` while the true state was "
+        'outside those tolerances (must be 0 for the law; the open-loop shaper cannot '
+        'know and is shown for contrast). Ratio: law / ZV transfer time where both '
+        'settle. Control step: CPU time of the thread per `step()` '
+        '(`time.thread_time`, so time the shared machine gave to other jobs is not '
+        "counted), minus the law's inline planning (`planning_in_step_s`); planning "
+        "reported apart from the law's `plan_times_s`.", '',
+        f"**Summary.** {s['cases']} cases. This law settles in **{s['law_settled']} of "
+        f"{s['cases']}** (ZV: {s['zv_settled']}); it reports `settled` falsely in "
+        f"**{s['law_false_settled_cases']}** case(s) (ZV: {s['zv_false_settled_cases']}). "
+        f"Transfer time ≤ ZV's (or ZV does not settle) in **{s['law_not_above_zv_pct']:.0f} %** "
+        f"of the cases; largest law / ZV ratio **{_f(s['max_law_over_zv'], '.3f')}** (median "
+        f"{_f(s['median_law_over_zv'], '.3f')}). Nominal move: "
+        f"{_f(nominal['transfer_time_s'])} s, "
+        f"{_mm(nominal['residual_sway_m'])} mm residual sway, "
+        f"{_mm(nominal['position_error_m'])} mm position error — issue 8's "
+        '≤ 22.6 s, ≤ 5 mm, ≤ 10 mm '
+        + ('**met**' if nominal['meets_issue'] else '**not met**') + '. Control step over all '
+        f"cases: median {_f(steps['median'], '.0f')} µs, worst p99 "
+        f"{_f(steps['p99'], '.0f')} µs, max {_f(steps['max'], '.0f')} µs "
+        f"(in {steps['max_case']}); issue 8 asks < 2000 µs. Planning "
+        f"({plan['count']} plans): median {_f(plan.get('median'), '.2f')} s, max "
+        f"{_f(plan.get('max'), '.2f')} s.", '']
+    if s['failures']:
+        lines += ['**Failing cases** (the law does not settle, reports `settled` falsely, or is '
+                  'more than 10 % slower than ZV):', '']
+        lines += [f"* {f['family']}: {f['label']} — {'; '.join(f['why'])}"
+                  for f in s['failures']]
+        lines.append('')
+    else:
+        lines += ['No failing case: the law settles everywhere, never reports `settled` '
+                  'falsely and is never more than 10 % slower than ZV.', '']
+    rows = []
+    for r in fam['rows']:
+        law, zv = r['law'], r['zv']
+        step = r['step_cpu_us']
+        rows.append([
+            r['family_title'], r['label'], _run_text(law), _run_text(zv),
+            _f(r['law_over_zv'], '.3f'),
+            _mm(law['sway_at_rest_m'] if law['sway_at_rest_m'] is not None
+                else law['final_amplitude_m']),
+            _mm(law['position_error_m']), str(law['false_settled_samples']),
+            str(zv['false_settled_samples']), law['final_mode'],
+            f"{_f(step.get('median'), '.0f')} / {_f(step.get('p99'), '.0f')} / "
+            f"{_f(step.get('max'), '.0f')}",
+            str(r['plans'])])
+    lines += _table(['family', 'case', 'law time (s)', 'ZV time (s)', 'law / ZV',
+                     'law sway at rest (mm)', 'law position error (mm)',
+                     'law false settled', 'ZV false settled', 'law final mode',
+                     'law step µs (median / p99 / max)', 'plans'], rows)
+    for name in plots.get('families', []):
+        lines += [f'![{name}]({plot_dir}/{name})', '']
+    return lines
+
+
+def _limits(lim: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str]:
+    s = lim['summary']
+    plan = s['plan_time_s']
+    steps = s['step_cpu_us']
+    lines = [
+        '## 4. Rest to rest: the limit T* and the strategies', '',
+        '**How measured.** Each move (D, L, Vmax) on the default drive (3 m/s² ramp, 50 ms '
+        'lag, no jerk limit). **T\\*** is the true minimum rest-to-rest time on that drive '
+        "with no sway limit and no rail, from the project's own LP "
+        '(`core.rest_to_rest.minimum_time_move`, exact zero-order-hold discretisation, '
+        "step 0.01 s, bisection to 0.01 s): the plan's time is a feasible horizon (an upper "
+        'bound of the continuous optimum within about a grid step); the proven lower bound '
+        "(`rest_to_rest_lower_bound`) is in the JSON (`lower_bound_s`). Where issue 11's "
+        'independent solver gave a value it is shown as a check. The runs are closed loop on '
+        'the nonlinear simulator with sensor noise (seed 1): the law with `strategy: '
+        'minimum_time`, `max_sway_m: inf`; with `strategy: three_phase` (whose peak sway '
+        'amplitude after the target is the next column); with `minimum_time` and '
+        '`max_sway_m` = that peak; the ZV shaper. The three-phase time D/Vmax + 2.0215 τ0 is '
+        "the paper's motion, not a bound. Targets (issue 11): `minimum_time` within "
+        'max(2 %, 0.1 s) of T\\*, settled with ≤ 20 mm residual sway; under the three-phase '
+        'peak never slower than `three_phase`.', '',
+        f"**Summary.** {s['cases']} moves. `minimum_time` (no sway limit) within the target "
+        f"of T\\*: **{s['minimum_time_within_target']} of {s['cases']}**. `minimum_time` "
+        'under the three-phase peak sway not slower than `three_phase`: '
+        f"**{s['limited_not_slower']} of {s['cases']}**. Planning ({plan['count']} plans, "
+        f"inline, wall time): median {_f(plan.get('median'), '.2f')} s, max "
+        f"{_f(plan.get('max'), '.2f')} s. Control step (CPU, inline planning taken out) over "
+        f"every law run: median {_f(steps['median'], '.0f')} µs, worst p99 "
+        f"{_f(steps['p99'], '.0f')} µs, max {_f(steps['max'], '.0f')} µs.", '']
+    if s['failures']:
+        lines += ['**Failing cases:**', '']
+        lines += [f'* {f}' for f in s['failures']]
+        lines.append('')
+    rows = []
+    for r in lim['rows']:
+        runs = r['runs']
+        mt, tp, mtl, zv = (runs['minimum_time'], runs['three_phase'],
+                           runs['minimum_time_limited'], runs['zv'])
+        excess = r['minimum_time_excess_s']
+        rows.append([
+            f"{r['distance_m']:g}", f"{r['cable_length_m']:g}", f"{r['v_max_mps']:g}",
+            _f(r['t_star_s']), _f(r['issue_solver_t_star_s']),
+            _run_text(mt) + ('' if excess is None else
+                             f" ({excess:+.2f} s, {100 * excess / r['t_star_s']:+.1f} %)")
+            + ('' if r['minimum_time_within_target'] else ' ✗'),
+            _mm(mt['sway_at_rest_m']), _f(r['three_phase_formula_s']), _run_text(tp),
+            _f(tp['peak_amplitude_m'], '.0f', 1000.0), _run_text(mtl)
+            + ('' if r['limited_not_slower'] else ' ✗'),
+            _f(r['limited_win_s'], '+.2f'), _f(mtl['peak_amplitude_m'], '.0f', 1000.0),
+            _run_text(zv)])
+    lines += _table(['D (m)', 'L (m)', 'Vmax (m/s)', 'T* (s)', "issue 11's T* (s)",
+                     'minimum_time (s) (over T*)', 'its sway at rest (mm)',
+                     'three-phase time (s)', 'three_phase (s)', 'three_phase peak sway (mm)',
+                     'minimum_time, sway ≤ that peak (s)', 'its win (s)',
+                     'its peak sway (mm)', 'ZV (s)'], rows)
+    for name in plots.get('limits', []):
+        lines += [f'![{name}]({plot_dir}/{name})', '']
+    return lines
+
+
+def _mixed_rate(mix: dict) -> List[str]:
+    lines = [
+        '## 5. Mixed-rate sensors', '',
+        '**How measured.** The reference move with the law at 100 Hz on its own clock, the '
+        'sensors each at its own rate and phase (stamped readings, no latency): in step '
+        '(all at 100 Hz) against the angle at 30, 50 or 100 Hz, the position and velocity '
+        'encoders at 250 Hz and the cable length at 10 Hz, none in phase with the control. '
+        'Command rate: commands the law issued per simulated second; readings: readings '
+        'delivered to the law per second, per sensor.', '']
+    rows = []
+    for r in mix['rows']:
+        step = r['step_cpu_us']
+        rates = ', '.join(f'{k.split("_")[0]} {v:.0f}' for k, v in r['readings_hz'].items())
+        rows.append([r['label'], _run_text(r), _f(r['max_sway_m'], '.0f', 1000.0),
+                     _mm(r['sway_at_rest_m']), _mm(r['position_error_m']),
+                     str(r['false_settled_samples']), _f(r['command_rate_hz'], '.1f'), rates,
+                     f"{_f(step.get('median'), '.0f')} / {_f(step.get('p99'), '.0f')}"])
+    lines += _table(['sensors', 'transfer time (s)', 'max sway (mm)', 'sway at rest (mm)',
+                     'position error (mm)', 'false settled', 'command rate (Hz)',
+                     'readings (Hz)', 'step µs (median / p99)'], rows)
+    return lines
+
+
 def render_markdown(results: dict, plot_dir: str, plots: Dict[str, List[str]]) -> str:
     """Return BENCHMARKS.md for the results; ``plot_dir`` is relative to the file."""
     lines = _header(results, plot_dir)
@@ -444,6 +645,12 @@ def render_markdown(results: dict, plot_dir: str, plots: Dict[str, List[str]]) -
     if 'optimality' in results:
         lines += _optimality(results['optimality'], plot_dir, plots)
     lines += _alternatives(results['alternatives'], plot_dir, plots)
+    if 'families' in results:
+        lines += _families(results['families'], plot_dir, plots)
+    if 'limits' in results:
+        lines += _limits(results['limits'], plot_dir, plots)
+    if 'mixed_rate' in results:
+        lines += _mixed_rate(results['mixed_rate'])
     if 'robustness' in results:
         lines += _robustness(results['robustness'], plot_dir, plots)
     if 'compute' in results:

@@ -107,11 +107,11 @@ SWEEPS = (
     Sweep('distance_m', 'Transfer distance', 'm', 20.0, (0.5, 1.0, 1.5, 3.0, 8.0, 20.0, 50.0),
           (1.0, 20.0, 50.0), _distance, tiny=(1.0,), log_x=True,
           note='below 2 x 0.8128 Vmax tau0 = 1.64 m the move is short: the laws lower '
-               'the velocity level, and D/Vmax + 2.0215 tau0 is no longer the bound'),
+               'the velocity level, and D/Vmax + 2.0215 tau0 is no longer their time'),
     Sweep('hoist_to_m', 'Hoisting during the move (cable length reached)', 'm', 10.0,
           (4.0, 7.0, 10.0, 13.0, 16.0), (4.0, 10.0, 16.0), _hoist,
           note=f'from 10 m, starting at {HOIST_START_S:g} s at {HOIST_SPEED_MPS:g} m/s; '
-               '10 m = no hoisting; the bound uses the initial length'),
+               '10 m = no hoisting; the three-phase time uses the initial length'),
     Sweep('drive_lag_s', 'Drive lag', 's', 0.05, (0.0, 0.05, 0.1, 0.2, 0.3),
           (0.0, 0.05, 0.3), _set(('plant', 'drive', 'lag_s')), mismatched=True),
     Sweep('drive_accel_limit_mps2', 'Drive acceleration limit', 'm/s²', 3.0,
@@ -323,7 +323,8 @@ def plot_robustness(section: dict, out_dir: Path) -> List[str]:
         axes[0].set_yscale('log')
         axes[2].set_yscale('log')
         axes[0].set_ylabel('sway amplitude at rest (mm)\n(never at rest: at the end)')
-        axes[1].set_ylabel('transfer time over D/Vmax + 2.0215 τ0 (%)\n(gaps: did not settle)')
+        axes[1].set_ylabel('over the three-phase time D/Vmax + 2.0215 τ0 (%)\n'
+                           '(gaps: did not settle)')
         axes[2].set_ylabel('final position error (mm)')
         unit = f' ({sweep.unit})' if sweep.unit else ''
         for ax in axes:

@@ -26,6 +26,8 @@ import yaml
 from .alternatives import plot_alternatives, run_alternatives
 from .common import BenchSettings, machine_info, Pool, source_version
 from .compute import bag_throughput, simulator_speed, time_law_steps
+from .families import plot_families, run_families, run_mixed_rate
+from .limits import plot_limits, run_limits
 from .optimality import plot_optimality, run_optimality
 from .report import render_markdown
 from .robustness import plot_robustness, run_robustness
@@ -38,14 +40,21 @@ __all__ = ['run_benchmarks', 'RESULTS_NAME', 'PLOT_PATTERNS']
 #: Name of the raw results file in the output folder.
 RESULTS_NAME = 'results.json'
 #: The files the benchmark writes into its output folder (stale ones are removed).
-PLOT_PATTERNS = ('optimality_*.png', 'alternatives_*.png', 'robustness_*.png')
+PLOT_PATTERNS = ('optimality_*.png', 'alternatives_*.png', 'robustness_*.png',
+                 'families_*.png', 'limits_*.png')
 #: Laws whose step time is measured.
 TIMED_LAWS = ('law_exact', 'law_pwl', 'paper_exact')
 
 
 def _isolate_ros() -> None:
-    """Put this run's ROS traffic on a private domain, discovered on this host only."""
-    os.environ['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101))
+    """
+    Put this run's ROS traffic on a domain discovered on this host only.
+
+    A ROS_DOMAIN_ID already set (a machine shared with other ROS jobs) is kept; else a
+    random one is drawn.
+    """
+    if not os.environ.get('ROS_DOMAIN_ID'):
+        os.environ['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101))
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ['ROS_STATIC_PEERS'] = ''
 
@@ -103,6 +112,10 @@ def run_benchmarks(settings: BenchSettings, scenario_path: Union[str, Path],
         results['optimality'] = timed('optimality', run_optimality, settings, pool)
         alternatives, extras = timed('alternatives', run_alternatives, base, base['name'], pool)
         results['alternatives'] = alternatives
+        results['families'] = timed('families', run_families, base, settings.profile, pool)
+        results['mixed_rate'] = timed('mixed_rate', run_mixed_rate, base, settings.profile,
+                                      pool)
+        results['limits'] = timed('limits', run_limits, base, settings.profile, pool)
         results['robustness'] = timed('robustness', run_robustness, base, settings.profile,
                                       pool)
     # Timings run last, in this process alone, with the worker processes gone.
@@ -113,6 +126,8 @@ def run_benchmarks(settings: BenchSettings, scenario_path: Union[str, Path],
         'optimality': plot_optimality(results['optimality'], out_dir),
         'alternatives': plot_alternatives(results['alternatives'], extras, out_dir),
         'robustness': plot_robustness(results['robustness'], out_dir),
+        'families': plot_families(results['families'], out_dir),
+        'limits': plot_limits(results['limits'], out_dir),
     }
     results['meta']['plots'] = plots
     results['meta']['section_runtime_s'] = section_s

@@ -1,5 +1,5 @@
 # The reference move of the issue: 20 m at 1 m/s with a 10 m cable, the default drive
-# (50 ms lag, 3 m/s^2 ramp) and sensor noise.  Bound D/Vmax + 2.0215 tau0 = 22.04 s.
+# (50 ms lag, 3 m/s^2 ramp) and sensor noise.  Three-phase time D/Vmax + 2.0215 tau0 = 22.04 s.
 name: nominal_20m
 description: 20 m move at 1 m/s, 10 m cable, default drive and sensor noise
 duration_s: 30.0
