@@ -164,19 +164,20 @@ def _merge(into: dict, changes: dict) -> None:
 
 
 def case_duration(distance_m: float, v_max_mps: float, cable_m: float, accel_mps2: float,
-                  lag_s: float, jerk_mps3: float = math.inf, g_mps2: float = 9.80665) -> float:
+                  lag_s: float, jerk_mps3: float = math.inf, g_mps2: float = 9.80665, *,
+                  periods: float = 3.0, margin_s: float = 10.0) -> float:
     """
     Return the simulated time of a case, s.
 
-    ``0.5 s + D/Vmax + 3 periods + 4 ramps + 10 lags + 10 s``: room for a controller
-    that needs two or three settling manoeuvres to show it (a run too short to settle
-    in counts as not settled).
+    ``0.5 s + D/Vmax + periods x 2 pi tau0 + 4 ramps + 10 lags + margin_s``: by default
+    room for a controller that needs two or three settling manoeuvres to show it (a
+    run too short to settle in counts as not settled).
     """
     period = 2.0 * math.pi * math.sqrt(cable_m / g_mps2)
     ramp = v_max_mps / accel_mps2 + (accel_mps2 / jerk_mps3 if math.isfinite(jerk_mps3)
                                      else 0.0)
-    return round(0.5 + distance_m / v_max_mps + 3.0 * period + 4.0 * ramp + 10.0 * lag_s
-                 + 10.0, 1)
+    return round(0.5 + distance_m / v_max_mps + periods * period + 4.0 * ramp + 10.0 * lag_s
+                 + margin_s, 1)
 
 
 def case_scenario(base: dict, case: Case) -> dict:

@@ -100,8 +100,9 @@ def _scenario(base: dict, case, strategy: str, max_sway_m: float = math.inf) -> 
     data['controller'] = {**data.get('controller', {}), 'v_max_mps': v_max}
     if strategy != 'zv':
         data['controller'].update(strategy=strategy, max_sway_m=max_sway_m)
+    # Two periods and 5 s past D/Vmax: a strategy that needs more misses its target anyway.
     data['duration_s'] = case_duration(distance, v_max, cable, DRIVE['accel_limit_mps2'],
-                                       DRIVE['lag_s'])
+                                       DRIVE['lag_s'], periods=2.0, margin_s=5.0)
     data['name'] = f'D {distance:g} m, L {cable:g} m, Vmax {v_max:g} m/s, {strategy}'
     return data
 

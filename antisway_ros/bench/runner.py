@@ -39,6 +39,12 @@ __all__ = ['run_benchmarks', 'RESULTS_NAME', 'PLOT_PATTERNS']
 
 #: Name of the raw results file in the output folder.
 RESULTS_NAME = 'results.json'
+#: Sections finished so far by a run under way (``--resume`` takes them up); removed
+#: when the run completes.
+PARTIAL_NAME = 'results.partial.json'
+#: Sections a resumed run may take from the partial file (the others are cheap and
+#: give the plots and the timings data that is not in the JSON).
+RESUMABLE = ('optimality', 'families', 'mixed_rate', 'limits', 'robustness')
 #: The files the benchmark writes into its output folder (stale ones are removed).
 PLOT_PATTERNS = ('optimality_*.png', 'alternatives_*.png', 'robustness_*.png',
                  'families_*.png', 'limits_*.png')
@@ -68,16 +74,38 @@ def _load_base(path: Path) -> dict:
     return data
 
 
+def _same_run(settings: BenchSettings, scenario_path: Path) -> dict:
+    """Return what a partial file must match to be resumed: settings, scenario, code."""
+    kept = {k: v for k, v in settings.as_dict().items() if k not in ('workers', 'ros')}
+    return {'settings': kept, 'reference_scenario': str(scenario_path),
+            'source': source_version()}
+
+
+def _load_partial(path: Path, key: dict) -> Dict[str, dict]:
+    """Return the finished sections of a partial file made by the same run, else {}."""
+    try:
+        data = json.loads(path.read_text(encoding='utf-8'))
+    except (OSError, ValueError):
+        return {}
+    if data.get('key') != json.loads(json.dumps(json_ready(key))):
+        return {}
+    return {k: v for k, v in data.get('sections', {}).items() if k in RESUMABLE}
+
+
 def run_benchmarks(settings: BenchSettings, scenario_path: Union[str, Path],
                    out_dir: Union[str, Path], markdown_path: Union[str, Path],
-                   log: Callable[[str], None] = lambda text: None) -> dict:
+                   log: Callable[[str], None] = lambda text: None,
+                   resume: bool = False) -> dict:
     """
     Run the benchmarks of ``settings``; write the markdown, the plots and the JSON.
 
     ``out_dir`` receives the PNGs and ``results.json`` (stale benchmark PNGs there are
     removed first); ``markdown_path`` is the report, which links the plots relative to
-    itself.  Returns the results (as written to the JSON).  Raises ScenarioError for a
-    bad reference scenario.
+    itself.  Each finished section is saved at once in ``results.partial.json``; with
+    ``resume`` the sections found there from an interrupted run with the same
+    settings, reference scenario and code commit are taken up instead of run again
+    (their section runtimes are those of the run that made them).  Returns the results
+    (as written to the JSON).  Raises ScenarioError for a bad reference scenario.
     """
     import matplotlib
     matplotlib.use('Agg')
@@ -99,23 +127,36 @@ def run_benchmarks(settings: BenchSettings, scenario_path: Union[str, Path],
         'settings': settings.as_dict(), 'reference_scenario': str(scenario_path),
         'machine': machine_info(), 'source': source_version()}}
     section_s: Dict[str, float] = {}
+    partial_path = out_dir / PARTIAL_NAME
+    key = _same_run(settings, scenario_path)
+    done = _load_partial(partial_path, key) if resume else {}
+    partial = {'key': key, 'sections': dict(done)}
 
     def timed(name: str, fn, *args):
+        if name in done:
+            log(f'bench: {name} taken from {partial_path}')
+            section_s[name] = done[name]['runtime_s']
+            return done[name]['value']
         log(f'bench: {name} ...')
         t0 = time.perf_counter()
         value = fn(*args)
         section_s[name] = time.perf_counter() - t0
         log(f'bench: {name} done in {section_s[name]:.1f} s')
+        if name in RESUMABLE:
+            # JSON round trip: a resumed section is exactly what a fresh one writes.
+            value = json.loads(json.dumps(json_ready(value)))
+            partial['sections'][name] = {'value': value, 'runtime_s': section_s[name]}
+            partial_path.write_text(json.dumps(json_ready(partial)) + '\n', encoding='utf-8')
         return value
 
     with Pool(settings.workers) as pool:
-        results['optimality'] = timed('optimality', run_optimality, settings, pool)
         alternatives, extras = timed('alternatives', run_alternatives, base, base['name'], pool)
         results['alternatives'] = alternatives
         results['families'] = timed('families', run_families, base, settings.profile, pool)
         results['mixed_rate'] = timed('mixed_rate', run_mixed_rate, base, settings.profile,
                                       pool)
         results['limits'] = timed('limits', run_limits, base, settings.profile, pool)
+        results['optimality'] = timed('optimality', run_optimality, settings, pool)
         results['robustness'] = timed('robustness', run_robustness, base, settings.profile,
                                       pool)
     # Timings run last, in this process alone, with the worker processes gone.
@@ -134,6 +175,8 @@ def run_benchmarks(settings: BenchSettings, scenario_path: Union[str, Path],
     results['meta']['runtime_s'] = time.perf_counter() - started
     results = json_ready(results)
     (out_dir / RESULTS_NAME).write_text(json.dumps(results, indent=1) + '\n', encoding='utf-8')
+    if partial_path.exists():
+        partial_path.unlink()
     plot_dir = os.path.relpath(out_dir.resolve(), markdown_path.resolve().parent)
     markdown_path.write_text(render_markdown(results, Path(plot_dir).as_posix(), plots),
                              encoding='utf-8')

@@ -73,12 +73,16 @@ def main(argv=None) -> int:
                         f'(default: {BenchSettings().seed}; the runs use the scenario seed)')
     parser.add_argument('--no-ros', action='store_true',
                         help='skip the ROS node measurements')
+    parser.add_argument('--resume', action='store_true',
+                        help='take up the sections an interrupted run with the same settings '
+                        'and code saved in DIR/results.partial.json')
     args = parser.parse_args(argv)
     make = BenchSettings.quick if args.quick else BenchSettings.full
     settings = make(workers=args.workers, seed=args.seed, ros=not args.no_ros)
     try:
         run_benchmarks(settings, args.scenario, args.output_dir, args.markdown,
-                       log=lambda text: print(text, file=sys.stderr, flush=True))
+                       log=lambda text: print(text, file=sys.stderr, flush=True),
+                       resume=args.resume)
     except AntiswayError as err:
         print(f'bench: {err}', file=sys.stderr)
         return 2
