@@ -4,7 +4,7 @@
 # cable sensor L1 = 10 m; the metrics measure the load.  Measured with the law of this
 # commit (tuned to a 10 m pendulum): 2.8 cm residual sway of the load, not settled.
 name: double_pendulum
-description: the nominal 20 m move, hook + load (L1 10 m, L2 1.5 m, m2 = 5 m1)
+description: the nominal 20 m move, hook + load (L1 10 m, L2 1.5 m, m2 = 5 m1), rigging configured
 duration_s: 40.0
 seed: 1
 targets:
@@ -16,3 +16,5 @@ plant:
   drive: {lag_s: 0.05, accel_limit_mps2: 3.0, velocity_limit_mps: 2.5}
 controller:
   v_max_mps: 1.0
+  rigging_length_m: 1.5
+  rigging_mass_ratio: 5.0
