@@ -650,8 +650,8 @@ def test_joint_state_in_and_joint_group_velocity_out(rig):
                         sway_rate_radps=Reading(rate, taken_s))
         expected = law.step(sample, t)
         assert spin_until(lambda: len(gantry.states) == k + 1)
-        np.testing.assert_array_equal(gantry.states[k].data[:len(STATE_FIELDS)], expected.state_vector(),
-                                      err_msg=f'k = {k}')
+        np.testing.assert_array_equal(gantry.states[k].data[:len(STATE_FIELDS)],
+                                      expected.state_vector(), err_msg=f'k = {k}')
         array = gantry.arrays[-1]
         assert len(array) == 3 and array[0] == array[2] == 0.0
         assert array[1] == expected.velocity_command_mps

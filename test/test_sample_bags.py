@@ -222,7 +222,13 @@ def stamp_ns(msg):
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
-@pytest.mark.parametrize('name', [n if n != DROPOUT else pytest.param(n, marks=pytest.mark.xfail(strict=True, reason='the control clock leaves the first sample after the dropout (t = 7.51 s) undecided: one tick is answered late'))
+#: The known difference of the dropout run on the node's control clock.
+LATE_TICK = pytest.mark.xfail(strict=True, reason='the control clock leaves the first sample '
+                              'after the dropout (t = 7.51 s) undecided: one tick is '
+                              'answered late')
+
+
+@pytest.mark.parametrize('name', [n if n != DROPOUT else pytest.param(n, marks=LATE_TICK)
                                   for n in NAMES])
 def test_every_decision_names_a_sample_of_the_run_and_its_readings(bags, name):
     """
@@ -275,7 +281,7 @@ def test_a_recording_without_decision_records_is_refused_by_name(bags, tmp_path)
         replay_offline(tmp_path / 'stateless', config_of(live_report(name)))
 
 
-@pytest.mark.parametrize('name', ('nominal_20m', pytest.param(DROPOUT, marks=pytest.mark.xfail(strict=True, reason='the control clock leaves the first sample after the dropout (t = 7.51 s) undecided: one tick is answered late'))))
+@pytest.mark.parametrize('name', ('nominal_20m', pytest.param(DROPOUT, marks=LATE_TICK)))
 def test_the_replay_node_on_sim_time_gets_the_recorded_commands_back(tmp_path, name):
     """
     Replayed to a fresh controller node, the commands come back as recorded.

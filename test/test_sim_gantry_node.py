@@ -486,6 +486,7 @@ def test_sensors_on_their_own_clocks_in_real_time_are_stamped_from_the_start(rig
     # Plant time on the ROS clock from the first tick: 0.004 + k / 50 s.
     assert angle[:3] == [4_000_000, 24_000_000, 44_000_000]
 
+
 def test_without_fresh_commands_the_drive_stops_after_the_command_timeout(rig):
     # The controller answers ten samples with 1 m/s and then falls silent (dies).  An
     # ideal drive holds 1 m/s until 0.205 s of simulated time without a command have
