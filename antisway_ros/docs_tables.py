@@ -145,8 +145,9 @@ def results_table(paths) -> str:
     def pct(value):
         return 'n/a' if math.isnan(value) else format(100.0 * value, '+.1f') + ' %'
 
-    rows = ['| scenario | law | transfer time s | three-phase time s | excess | residual sway mm | '
-            'position error mm | switchings |', '|---|---|---|---|---|---|---|---|']
+    rows = ['| scenario | law | transfer time s | three-phase time s | excess | '
+            'residual sway mm | position error mm | switchings |',
+            '|---|---|---|---|---|---|---|---|']
     for path in paths:
         scenario = Scenario.load(path)
         m = run_scenario(scenario).metrics

@@ -305,8 +305,8 @@ def test_options_and_scenario_set_vmax_and_gravity(short_bag, tmp_path, capsys):
         assert analyze.main([str(short_bag), '--json', *options]) == 0
         (bag,) = json.loads(capsys.readouterr().out)['bags']
         assert (bag['v_max_mps'], bag['g_mps2']) == (v_max, g)
-        assert bag['metrics']['three_phase_time_s'] == pytest.approx(2.0 / v_max
-                                                          + extra * math.sqrt(10.0 / g))
+        assert bag['metrics']['three_phase_time_s'] == pytest.approx(
+            2.0 / v_max + extra * math.sqrt(10.0 / g))
 
 
 @pytest.mark.parametrize('options, problem', [

@@ -191,7 +191,9 @@ def test_mixed_rate_rows_get_the_readings_at_the_sensor_rates(bench):
     _, results = bench
     rows = results['mixed_rate']['rows']
     in_step, mixed = rows[0], rows[1]
-    assert set(in_step['readings_hz'].values()) == {pytest.approx(100.0, rel=0.01)}
+    assert len(in_step['readings_hz']) == 4
+    for rate in in_step['readings_hz'].values():
+        assert rate == pytest.approx(100.0, rel=0.01)
     angle, velocity, position, cable = MIXED_RATES[0]
     expected = {'sway_angle_rad': angle, 'trolley_velocity_mps': velocity,
                 'trolley_position_m': position, 'cable_length_m': cable}

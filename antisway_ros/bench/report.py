@@ -74,7 +74,9 @@ def _header(results: dict, plot_dir: str) -> List[str]:
         'The machine is shared with other jobs: timings have outliers, so medians are '
         'quoted first and p99/max only to show the tail.',
         '',
-    ]
+    ] + ([f"**Partial report**: only the sections {', '.join(meta['partial'])} ran to the "
+          'end in this run (the others did not finish on the loaded machine); `make bench` '
+          'regenerates every section.', ''] if meta.get('partial') else [])
 
 
 def _break_summary(rob: dict, key: str) -> str:

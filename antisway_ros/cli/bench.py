@@ -12,13 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-``bench [--quick] [--output-dir DIR] [--markdown FILE] ...``: run the benchmarks.
+``bench [--quick] [--resume] [--output-dir DIR] [--markdown FILE] ...``: run the benchmarks.
 
 Writes ``BENCHMARKS.md`` (tables, how each number was measured, links to the plots),
 the PNG plots and ``results.json`` (the raw results) into ``docs/bench/``, from a fixed
-seed.  The full run takes up to about 10 minutes on two cores; ``--quick`` runs a
-smaller sweep in a few minutes.  Exit status: 0 on success, 2 for bad arguments or a
-bad reference scenario.
+seed.  The full run takes about 20 minutes of two idle cores (the off-model crane
+families and the minimum-time grid dominate: the law plans inline, and re-plans);
+``--quick`` runs smaller sweeps.  Each finished section is saved in
+``DIR/results.partial.json``; ``--resume`` takes those up after an interruption (same
+settings and commit).  Exit status: 0 on success, 2 for bad arguments or a bad
+reference scenario.
 """
 
 import argparse

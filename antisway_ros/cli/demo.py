@@ -339,8 +339,8 @@ def summary_text(run: InProcessRun) -> str:
     lines = [
         f'scenario {run.scenario.name}: {m.distance_m:g} m move, '
         f'{len(run.series.t)} samples ({run.series.t[-1]:.2f} s sim time)',
-        f'  transfer time    {m.transfer_time_s:8.3f} s   (three-phase time D/Vmax + 2.0215 tau0 = '
-        f'{m.three_phase_time_s:.3f} s, ZV shaper {m.zv_time_s:.3f} s)',
+        f'  transfer time    {m.transfer_time_s:8.3f} s   (three-phase time D/Vmax + '
+        f'2.0215 tau0 = {m.three_phase_time_s:.3f} s, ZV shaper {m.zv_time_s:.3f} s)',
         f'  start phase      {m.start_phase_s:8.3f} s',
         f'  cruise phase     {m.cruise_phase_s:8.3f} s',
         f'  braking phase    {m.braking_phase_s:8.3f} s',
