@@ -164,7 +164,7 @@ def test_metadata_yaml_lists_topics_counts_and_qos_as_jazzy_writes_them(run_bag)
         'avoid_ros_namespace_conventions': False}]
     target_qos = topics['/antisway/target_position']['topic_metadata']['offered_qos_profiles']
     assert (target_qos[0]['reliability'], target_qos[0]['durability'],
-            target_qos[0]['depth']) == ('reliable', 'transient_local', 1)
+            target_qos[0]['depth']) == ('reliable', 'volatile', 1)  # no latched motion
     with open(path / 'run.mcap', 'rb') as stream:
         channels = make_reader(stream).get_summary().channels.values()
     in_mcap = {c.topic: yaml.safe_load(c.metadata['offered_qos_profiles']) for c in channels}

@@ -47,10 +47,6 @@ PARAMETER_NAMES = {
 }
 #: Declared by every rclpy node.
 NODE_PARAMETERS = {'use_sim_time'}
-#: Parameters the launch files set that a node on another branch declares: the
-#: controller's lifecycle start-up (issue 9). Once the node declares one, the test
-#: below says to drop it from here.
-PENDING = {('controller', 'autostart')}
 # Generous guards against a hung launch, not performance limits.
 LAUNCH_LIMIT_S = 60.0
 
@@ -120,15 +116,8 @@ def test_launch_file_starts_executables_of_this_package_with_their_parameters(pa
     assert nodes, 'starts no node'
     for executable, names in nodes:
         assert executable in CONSOLE_SCRIPTS, f'{executable!r} is not a console_script'
-        unknown = names - PARAMETER_NAMES[executable] - NODE_PARAMETERS - {
-            name for exe, name in PENDING if exe == executable}
+        unknown = names - PARAMETER_NAMES[executable] - NODE_PARAMETERS
         assert not unknown, f'{executable} declares no parameter {sorted(unknown)}'
-
-
-def test_pending_parameters_are_not_declared_yet():
-    for executable, name in PENDING:
-        assert name not in PARAMETER_NAMES[executable], \
-            f'{executable} now declares {name}: remove it from PENDING'
 
 
 @pytest.mark.parametrize('path', LAUNCH_FILES, ids=lambda p: p.name)

@@ -199,19 +199,14 @@ class ClockLoop:
         return self.law.mode
 
 
-def overshoot(when_s, jump_s, mm):
-    return pytest.param(when_s, jump_s, marks=pytest.mark.xfail(strict=True, reason=(
-        f'a clock jump of {jump_s:+g} s in the braking of the 20 m move: the trolley '
-        f'passes the target by {mm} mm')))
-
-
 @pytest.mark.parametrize('when_s, jump_s', [
-    (8.0, -30.0), (8.0, -0.5), (8.0, 30.0), overshoot(20.0, -30.0, 57),
-    overshoot(20.0, 2.0, 57),
+    (8.0, -30.0), (8.0, -0.5), (8.0, 30.0), (20.0, -30.0), (20.0, 2.0),
 ])
 def test_a_clock_jump_mid_move_brakes_and_replans_without_passing_the_target(when_s, jump_s):
     # 8 s: in the cruise; 20 s: in the braking of the 20 m move.  (The old law returned
-    # its cached output for ever after a backward jump: +1 m/s, past 21.7 m.)
+    # its cached output for ever after a backward jump: +1 m/s, past 21.7 m; restarting
+    # the move at once from the fresh estimate passed the target by 57 mm.)  The load is
+    # brought to rest first, then moved: that takes longer than the move itself.
     loop = ClockLoop()
     loop.law.set_target(20.0)
     loop.run(when_s)
@@ -219,7 +214,7 @@ def test_a_clock_jump_mid_move_brakes_and_replans_without_passing_the_target(whe
     held = loop.commands[-1]
     loop.offset += jump_s
     k = len(loop.commands)
-    loop.run(max(32.0 - when_s, 12.0))
+    loop.run(max(40.0 - when_s, 24.0))
     assert any('clock' in e for e in loop.law.events)  # noticed, and the move restarted
     assert np.any(np.array(loop.commands[k:]) != held)  # not frozen
     assert max(loop.positions) <= 20.0 + 0.01

@@ -288,7 +288,7 @@ class AntiSwayController:
         self._notes: List[str] = []
         self._rail_stops = 0
         self._last_output = ControlOutput(0.0, Mode.IDLE)
-        self._stop_after_restart = False
+        self._stop_after_restart: Optional[Mode] = None
         self._planner.cancel()
         self._motion: Optional[MotionPlan] = None
         self._plan_held = math.nan    # set-point a hand-over request assumes, m/s
@@ -527,8 +527,9 @@ class AntiSwayController:
         # A load that was moving is first brought to rest where it is (the regulator on
         # the new estimate), then the target is moved to anew: the plan made before the
         # restart is on another time base, and going on with it overshot the target.
-        self._stop_after_restart = self._machine.mode in (
-            Mode.START, Mode.CRUISE, Mode.BRAKING, Mode.PLANNED, Mode.REGULATING)
+        mode = self._machine.mode
+        self._stop_after_restart = mode if mode in (
+            Mode.START, Mode.CRUISE, Mode.BRAKING, Mode.PLANNED, Mode.REGULATING) else None
         self._move = None
         self._pending_target = target
         if self._machine.mode not in (Mode.IDLE, Mode.FAULT):
@@ -538,12 +539,27 @@ class AntiSwayController:
 
     # -- decisions ---------------------------------------------------------------------
     def _decide(self, est: Estimate, t: float) -> ControlOutput:
-        if self._stop_after_restart:
-            self._stop_after_restart = False
+        if self._stop_after_restart is not None:
+            was, self._stop_after_restart = self._stop_after_restart, None
             tau0 = math.sqrt(est.pendulum_length_m / self._config.g_mps2)
-            self._move = Move(est.position_m, 1.0, self._config.v_max_mps, started_s=t,
-                              budget_s=12.0 * tau0, stop_only=True)
-            self._enter_regulator(t, est, 'regulate')
+            direction = 1.0 if est.velocity_mps >= 0.0 else -1.0
+            self._move = Move(est.position_m, direction, self._config.v_max_mps,
+                              started_s=t, budget_s=12.0 * tau0, stop_only=True)
+            target = self._pending_target
+            far = target is None or (target - est.position_m) * direction > (
+                3.0 * abs(est.velocity_mps) * tau0)
+            if was in (Mode.START, Mode.CRUISE) and far:
+                # Far from the target: the braking of a stop (three phases, from any
+                # state), the quickest way to rest.
+                self._move.target_m = math.nan
+                self._machine.transition('target', t)
+                self._machine.transition('stop', t, self._strategy.expected_phase_s(
+                    est, self._config.v_max_mps))
+            else:
+                # Near the end (braking, a plan, regulating, or a cruise about to brake):
+                # the regulator holds the load where it is, so the target is not passed
+                # (a braking of its own from there overshot it by 0.16-0.19 m).
+                self._enter_regulator(t, est, 'regulate')
         self._take_pending_target(est, t)
         move = self._move
         mode = self._machine.mode
