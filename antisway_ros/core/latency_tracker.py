@@ -38,8 +38,7 @@ import numpy as np
 __all__ = ['LatencyTracker', 'PositionLatencyTracker', 'WINDOW_S', 'MAX_EXTRA_S',
            'POSITION_WINDOW_S', 'MAX_POSITION_EXTRA_S']
 
-#: Readings of the start kept for the fit, s after the first command (at least; half a
-#: time unit tau0 on a long cable, whose answer grows slowly).
+#: Readings of the start kept for the fit, s after the first command.
 WINDOW_S = 0.6
 #: Largest extra delay searched, s (camera-type sensors: up to 0.1 s and more).
 MAX_EXTRA_S = 0.2
@@ -48,6 +47,8 @@ MAX_EXTRA_S = 0.2
 _GRID_S = 0.0025
 #: Integration step of the pendulum's answer, s.
 _DT = 0.001
+#: A delay is taken only if it leaves at most this fraction of the misfit at none.
+_SIGNIFICANT = 0.8
 #: Smallest peak of the pendulum's answer, rad, for the fit to count (the angle
 #: sensor's noise is ~5e-4 rad).
 _MIN_SWAY_RAD = 0.005
@@ -97,8 +98,7 @@ class LatencyTracker:
 
     def update(self, t: float) -> Optional[float]:
         """Return the extra latency, s, when the window closes at t with a good fit."""
-        window = max(WINDOW_S, 0.5 * math.sqrt(self._length / self._g))
-        if self._t0 is None or self.done or t < self._t0 + window:
+        if self._t0 is None or self.done or t < self._t0 + WINDOW_S:
             return None
         self.done = True
         extra = self._fit()
@@ -109,10 +109,10 @@ class LatencyTracker:
         self.extra_s = extra
         return extra
 
-    def _answer(self, times: np.ndarray) -> np.ndarray:
-        """Return the linear pendulum's angle, rad, at ``times`` under the measured speed."""
+    def _answer(self, t_end: float) -> Tuple[np.ndarray, np.ndarray]:
+        """Return (grid s, the linear pendulum's angle rad) under the measured speed."""
         ts, vs = np.array(self._speeds).T
-        grid = np.arange(self._t0 - MAX_EXTRA_S, times.max() + _DT, _DT)
+        grid = np.arange(self._t0 - MAX_EXTRA_S, t_end + _DT, _DT)
         v = np.interp(grid, ts, vs)
         omega2 = self._g / self._length
         # Semi-implicit Euler of the load's offset q = p - x: q'' = -omega^2 q - x''.
@@ -124,7 +124,7 @@ class LatencyTracker:
             q_rate += (-omega2 * q - accel[k]) * _DT
             q += q_rate * _DT
             out[k] = q
-        return np.interp(times, grid, out / self._length)
+        return grid, out / self._length
 
     def _fit(self) -> Optional[float]:
         if len(self._angles) < 10 or not math.isfinite(self._length):
@@ -133,8 +133,10 @@ class LatencyTracker:
         delays = np.arange(0.0, MAX_EXTRA_S + 1e-12, _GRID_S)
         costs = np.empty_like(delays)
         peak = 0.0
+        # The answer once, on its grid; each delay only shifts where it is read.
+        grid, answer = self._answer(float(t.max()))
         for i, d in enumerate(delays):
-            model = self._answer(t - d)
+            model = np.interp(t - d, grid, answer)
             peak = max(peak, float(np.max(np.abs(model))))
             bias = float(np.mean(theta - model))
             r = theta - model - bias
@@ -142,6 +144,8 @@ class LatencyTracker:
         if peak < _MIN_SWAY_RAD:
             return None
         k = int(np.argmin(costs))
+        if costs[k] > _SIGNIFICANT * costs[0]:
+            return None  # a delay explains too little of the misfit: the sensor's noise
         if 0 < k < len(delays) - 1:
             c0, c1, c2 = costs[k - 1], costs[k], costs[k + 1]
             denom = c0 - 2.0 * c1 + c2
