@@ -36,12 +36,15 @@ def late_sensor(latency_s, cable_m=10.0, controller=None):
         'controller': dict({'v_max_mps': 1.0}, **(controller or {}))})
 
 
-@pytest.mark.parametrize('latency_s, cable_m', [(0.03, 10.0), (0.1, 3.0), (0.06, 30.0)])
-def test_an_unconfigured_angle_latency_is_found_in_the_first_start(latency_s, cable_m):
+# On a long cable the start's answer is small against the angle noise: a coarser fit.
+@pytest.mark.parametrize('latency_s, cable_m, tolerance_s', [
+    (0.03, 10.0, 0.004), (0.1, 3.0, 0.004), (0.06, 30.0, 0.01)])
+def test_an_unconfigured_angle_latency_is_found_in_the_first_start(latency_s, cable_m,
+                                                                   tolerance_s):
     scenario = late_sensor(latency_s, cable_m)
     law = AntiSwayController(scenario.controller)
     record = run_scenario(scenario, law)
-    assert law.identified_angle_latency_s == pytest.approx(latency_s, abs=0.004)
+    assert law.identified_angle_latency_s == pytest.approx(latency_s, abs=tolerance_s)
     m = record.metrics
     assert m.settled and m.position_error_m < 0.01 and m.residual_sway_m < 0.02
     zv = run_scenario(scenario, ZVShaper(scenario.controller)).metrics
@@ -70,3 +73,22 @@ def test_without_the_identification_a_late_sensor_costs_time():
     found = run_scenario(late_sensor(0.06)).metrics
     assert found.transfer_time_s < slow.transfer_time_s - 1.0
     assert isinstance(ControllerConfig().latency_identification, bool)
+
+
+@pytest.mark.parametrize('latency_s', [0.03, 0.1])
+def test_an_unconfigured_position_latency_is_found_in_the_first_move(latency_s):
+    # A position encoder read late and stamped on arrival: it lags the integrated speed
+    # by speed x delay; uncompensated the braking lands ~30 mm per 30 ms short of the
+    # target and the regulator brings it in (26.3 s on the mixed-rate crane).
+    scenario = Scenario.from_dict({
+        'name': 'late_position', 'duration_s': 40.0, 'seed': 3,
+        'targets': [{'time_s': 0.5, 'position_m': 20.0}],
+        'plant': {'cable_length_m': 10.0, 'sensors': {
+            'trolley_position_m': {'latency_s': latency_s, 'stamped': False}}},
+        'controller': {'v_max_mps': 1.0}})
+    law = AntiSwayController(scenario.controller)
+    m = run_scenario(scenario, law).metrics
+    assert law.identified_position_latency_s == pytest.approx(latency_s, abs=0.005)
+    assert m.settled and m.position_error_m < 0.01
+    assert m.transfer_time_s <= run_scenario(scenario, ZVShaper(scenario.controller)) \
+        .metrics.transfer_time_s
