@@ -198,6 +198,13 @@ def test_installed_node_runs_and_stops_cleanly_on_ctrl_c(install_base, package_p
     executable = package_prefix / 'lib' / PACKAGE / name
     script = '. "$0/setup.sh" && exec "$@"'
     args = [a.replace('{tmp}', str(tmp_path)) for a in args]
+    # A name of its own: a node of the default name that an earlier test killed stays in
+    # the graph until its lease runs out, and Ctrl-C would then reach this process
+    # while it still imports.
+    node = f'{node}_{os.getpid()}_{name}'
+    if '--ros-args' not in args:
+        args = args + ['--ros-args']
+    args = args + ['-r', f'__node:={node}']
     proc = subprocess.Popen(['bash', '-c', script, str(install_base), str(executable), *args],
                             cwd=install_base.parent, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)

@@ -357,7 +357,10 @@ class ControllerNode(LifecycleNode):
         self._output.publish(0.0)
         self._command_mps = 0.0
         self._publish_mode(Mode.FAULT.value if faulted else Mode.IDLE.value)
-        self._output.publisher.wait_for_all_acked(Duration(seconds=_ACK_TIMEOUT_S))
+        # The mode too: a process that ends right after publishing may lose it (seen
+        # after SIGTERM: the 0 arrived, the idle did not).
+        for publisher in (self._output.publisher, self._mode_pub):
+            publisher.wait_for_all_acked(Duration(seconds=_ACK_TIMEOUT_S))
 
     def close(self) -> None:
         """Stop the drive and close the law (its planner thread); idempotent."""
