@@ -260,6 +260,24 @@ def silence_cable(controller, gantry, spin_until, t, until):
     return t
 
 
+def test_a_sensor_that_starts_late_is_awaited_and_the_held_target_then_moves(rig):
+    # The sway sensor's topic is discovered 3 s after activation (a loaded machine, a
+    # camera still booting): no fault, the drive held at 0 and the target kept.
+    controller, gantry, spin_until = rig(measurement_timeout_s=0.2)
+    gantry.target(20.0)
+    assert spin_until(lambda: controller.target_position_m == 20.0)
+    t = 0.0
+    while t < 3.0:
+        advance(controller, gantry, spin_until, t, only=(VELOCITY, POSITION, CABLE))
+        t = round(t + 0.05, 6)
+    status, _ = latest_diagnostic(gantry, spin_until, t)
+    assert status.level == DiagnosticStatus.WARN and 'sway_angle_rad' in status.message
+    assert 'fault' not in gantry.modes and set(gantry.commands) <= {0.0}
+    t = round(t + 0.2, 6)
+    advance(controller, gantry, spin_until, t)       # the sway sensor is up
+    assert gantry.commands[-1] > 0.5                 # the 20 m move starts at +Vmax
+
+
 @pytest.mark.parametrize('auto_resume', [False, True])
 def test_stale_topic_latches_a_fault_until_reset_unless_auto_resume(rig, auto_resume):
     controller, gantry, spin_until = rig(measurement_timeout_s=0.2, auto_resume=auto_resume)
@@ -286,12 +304,15 @@ def test_stale_topic_latches_a_fault_until_reset_unless_auto_resume(rig, auto_re
             advance(controller, gantry, spin_until, t)
         assert gantry.commands[-1] > 0.0
         return
-    # Latched: data back is not enough; the drive stays stopped.
+    # Latched: data back is not enough; the drive stays stopped, and a target sent now
+    # is refused (taken, the reset would drop it), not reported accepted.
+    gantry.target(30.0)
     for _ in range(5):
         t = round(t + 0.01, 6)
         advance(controller, gantry, spin_until, t)
     assert spin_until(lambda: len(gantry.commands) >= count + 5)
     assert set(gantry.commands[count - 1:]) == {0.0} and gantry.modes[-1] == 'fault'
+    assert controller.target_position_m == 20.0
     reset = call(controller, gantry, spin_until, 'reset_fault')
     assert reset.success, reset.message
     # After the reset the crane waits for a new target: the old move is dropped.

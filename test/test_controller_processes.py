@@ -41,6 +41,10 @@ import yaml
 REST = (0.0, 0.0, 0.0, 10.0)     # sway rad, velocity m/s, position m, cable m
 SAFETY_NET_S = 60.0              # a hung run, not a timing check
 EXIT_TIMEOUT_S = 30.0
+# Real time on a shared machine: a publisher process can stall for a good part of a
+# second (CI saw a sensor-timeout fault latch before the target came).  These tests are
+# about exits, so the staleness limit is far above any stall.
+CONTROLLER_ARGS = ['-p', 'autostart:=true', '-p', 'measurement_timeout_s:=2.0']
 
 
 class Observer(Node):
@@ -131,7 +135,7 @@ def send_target(observer, spin_until, position_m):
 def test_a_stop_signal_leaves_a_stopped_drive(observed, signum):
     setup, launch = observed
     observer, spin_until = setup(sensors=True)
-    process, stderr = launch('controller', ['-p', 'autostart:=true'])
+    process, stderr = launch('controller', CONTROLLER_ARGS)
     send_target(observer, spin_until, 20.0)
     # A 20 m move from rest starts at +Vmax.
     spin_until(lambda: observer.commands and observer.commands[-1] > 0.5, 'move')
@@ -147,7 +151,7 @@ def test_sigkill_of_the_controller_mid_move_stops_the_trolley(observed):
     observer, spin_until = setup(sensors=False)
     # The simulated gantry in real time with its default command timeout.
     gantry, gantry_log = launch('sim_gantry', [])
-    controller, _ = launch('controller', ['-p', 'autostart:=true'])
+    controller, _ = launch('controller', CONTROLLER_ARGS)
     send_target(observer, spin_until, 20.0)
     spin_until(lambda: observer.velocities and observer.velocities[-1] > 0.5, 'move')
     controller.send_signal(signal.SIGKILL)

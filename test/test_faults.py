@@ -20,6 +20,7 @@ Closed loop with the simulated gantry (quiet sensors); time is the sample clock.
 import math
 
 from antisway_ros.core.config import ControllerConfig
+from antisway_ros.core.errors import TargetRefused
 from antisway_ros.core.law import AntiSwayController, ERROR, Mode, OK
 from antisway_ros.core.plant import GantryPlant, PlantConfig, SensorModel
 from antisway_ros.core.sample import Reading, Sample
@@ -88,6 +89,38 @@ def test_a_silent_sensor_latches_a_fault_that_holds_until_reset():
     out = loop.run(25.0)
     assert out.mode is Mode.SETTLED
     assert loop.plant.state.trolley_position_m == pytest.approx(10.0, abs=0.01)
+
+
+@pytest.mark.parametrize('auto_resume', [False, True])
+def test_a_target_sent_during_a_latched_fault_is_refused_not_taken_and_lost(auto_resume):
+    # Taken, it would be dropped by the reset: the operator is told now instead.
+    loop = Loop(measurement_timeout_s=0.2, auto_resume=auto_resume)
+    loop.law.set_target(20.0)
+    loop.run(3.0)
+    loop.law.emergency_stop('operator pressed the e-stop')
+    assert loop.run(0.5).mode is Mode.FAULT
+    with pytest.raises(TargetRefused, match='operator pressed the e-stop.*reset_fault'):
+        loop.law.set_target(30.0)
+    assert loop.law.health().values[2] == ('target_position_m', '20')
+    assert loop.law.reset_fault()[0]
+    loop.law.set_target(30.0)
+    out = loop.run(0.1)
+    assert out.target_position_m == 30.0 and out.velocity_command_mps != 0.0
+
+
+def test_a_target_during_a_sensor_fault_is_refused_unless_auto_resume():
+    for auto_resume in (False, True):
+        loop = Loop(measurement_timeout_s=0.2, auto_resume=auto_resume)
+        loop.law.set_target(20.0)
+        loop.run(3.0)
+        assert loop.run(0.5, silent=('cable_length_m',)).mode is Mode.FAULT
+        if auto_resume:       # simulation: the fault clears itself and the target stands
+            loop.law.set_target(15.0)
+            loop.run(40.0)
+            assert loop.plant.state.trolley_position_m == pytest.approx(15.0, abs=0.01)
+        else:
+            with pytest.raises(TargetRefused, match='cable_length_m'):
+                loop.law.set_target(15.0)
 
 
 def test_auto_resume_goes_on_to_the_target_once_readings_are_back():

@@ -13,7 +13,7 @@
 # limitations under the License.
 """Domain errors of antisway_ros: each names the offending field and its allowed range."""
 
-__all__ = ['AntiswayError', 'ParameterError', 'ScenarioError']
+__all__ = ['AntiswayError', 'ParameterError', 'ScenarioError', 'TargetRefused']
 
 
 class AntiswayError(ValueError):
@@ -22,6 +22,10 @@ class AntiswayError(ValueError):
 
 class ParameterError(AntiswayError):
     """A crane, drive or controller parameter is outside its allowed range."""
+
+
+class TargetRefused(AntiswayError):
+    """A valid target the law cannot take now (a fault is latched): it is not kept."""
 
 
 class ScenarioError(AntiswayError):

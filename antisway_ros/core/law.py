@@ -49,7 +49,7 @@ import numpy as np
 from .command import rail_guard, timed_set_point
 from .config import ControllerConfig
 from .drive import Drive, DriveModel
-from .errors import ParameterError
+from .errors import ParameterError, TargetRefused
 from .estimator import Estimate, Estimator
 from .latency_tracker import LatencyTracker, PositionLatencyTracker
 from .modes import (ControlOutput, ERROR, Health, Mode, ModeMachine, OK, STATE_FIELDS,
@@ -300,11 +300,17 @@ class AntiSwayController:
         """
         Accept a new target position (m), taken up at the next step.
 
-        Raises ParameterError if it is non-finite or outside [rail_min_m, rail_max_m].
-        A target may arrive while moving: ahead of where braking now would stop the
-        move goes on to it, otherwise the load is braked to rest first and then moved.
+        Raises ParameterError if it is non-finite or outside [rail_min_m, rail_max_m],
+        and TargetRefused while a fault is latched that only :meth:`reset_fault` clears
+        (a target kept then would be dropped by the reset, after being taken).  A target
+        may arrive while moving: ahead of where braking now would stop the move goes on
+        to it, otherwise the load is braked to rest first and then moved.
         """
-        self._pending_target = self._config.checked_target(position_m)
+        position_m = self._config.checked_target(position_m)
+        fault = self._fault
+        if fault is not None and (fault.operator or not self._config.auto_resume):
+            raise TargetRefused(f'a fault is latched ({fault.reason}): reset_fault first')
+        self._pending_target = position_m
 
     def stop(self) -> None:
         """Cancel the target: brake to rest without sway (or stay at rest) and go idle."""

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import math
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from .errors import ParameterError
+from .errors import ParameterError, TargetRefused
 from .law import AntiSwayController
 from .metrics import compute_metrics, Metrics, RunSeries, stack
 from .plant import GantryPlant, PlantConfig
@@ -123,8 +123,12 @@ def run_closed_loop(plant_config: PlantConfig, controller,
         t = k * period
         mailbox.post(plant.run_to(command, t))
         while pending and pending[0][0] <= t + 1e-12:
-            target = pending.pop(0)[1]
-            controller.set_target(target, t)
+            position = pending.pop(0)[1]
+            try:
+                controller.set_target(position, t)
+            except TargetRefused:
+                continue        # as an operator's HMI would: the crane keeps its target
+            target = position
         state = plant.state
         out = controller.step(mailbox.deliver(t), t)
         command = out.velocity_command_mps

@@ -73,7 +73,7 @@ from .ros_common import (declare_parameter_table, parameter_values, qos_profile,
                          usage_text, validate_parameter_updates)
 from .. import interfaces
 from ..core.config import CONTROLLER_PARAMETERS, ControllerConfig
-from ..core.errors import ParameterError
+from ..core.errors import ParameterError, TargetRefused
 from ..core.law import AntiSwayController, ControlOutput, ERROR, Mode, OK, WARN
 from ..core.params import ParamSpec
 from ..core.sample import REQUIRED_MEASUREMENTS
@@ -402,6 +402,9 @@ class ControllerNode(LifecycleNode):
         except ParameterError as err:
             self.get_logger().error(f'target {msg.data!r} m refused: {err}; keeping the '
                                     f'previous target ({self._target_m:g} m)')
+            return
+        except TargetRefused as err:
+            self.get_logger().error(f'target {msg.data!r} m refused: {err}')
             return
         self._target_m = float(msg.data)
         self.get_logger().info(f'target {self._target_m:g} m accepted at t = {t:.3f} s')
