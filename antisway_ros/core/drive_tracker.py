@@ -32,8 +32,9 @@ linear ramp) are identified from commanded against measured velocity:
   and modelled speed over the open window plus a Gaussian prior: the data sheet's values
   at first, then what the closed windows taught (their posterior), so the estimate
   converges over the transitions of the first move and is kept for the next.
-* Gauss-Newton, one iteration per control step at most (a fixed, small cost: the
-  model over a window is evaluated in closed form for all its samples at once).
+* Gauss-Newton, one iteration at a time, its model evaluations (closed form, all of a
+  window's samples at once) spread over control steps so that no step does more than
+  :data:`_WORK_PER_STEP` of them: the step's cost is bounded whatever the window holds.
 
 The law plans with a *committed* copy of the estimate.  It is renewed when the
 estimate's effect on the pendulum (the response to a step of the velocity level and to
@@ -66,8 +67,12 @@ _SAMPLES_PER_ITERATION = 5
 #: the first switches, and one with a whole reversal in it (a ramp behind a long lag
 #: and a slow S-curve look alike over the first 0.4 s).
 _SEARCH_SAMPLES = (40, 150)
-#: Candidates of that search evaluated per control step (a fixed cost per step).
-_SEARCH_PER_STEP = 12
+#: Identification work per control step, in modelled speed samples: evaluating the
+#: model over n samples of a window with c command changes costs n + _CHANGE_COST (c + 1)
+#: (each change is a piece of closed form); at least one evaluation is done per step.
+#: About 0.5 ms of CPU here.
+_WORK_PER_STEP = 600
+_CHANGE_COST = 25
 #: A window closes once this many measured speeds are within _REST_TOLERANCE of the
 #: step (plus the noise) of the command.
 _REST_SAMPLES = 10
@@ -136,10 +141,19 @@ class _Window:
             self.t, self.v = self.t[::2], self.v[::2]
             self.fitted = len(self.t)
 
-    def predict(self, p: np.ndarray) -> np.ndarray:
-        """Return the model's speed at the window's sample times for parameters p."""
+    def cost(self, n: int) -> int:
+        """Return the work of one prediction of n samples (see _WORK_PER_STEP)."""
+        return n + _CHANGE_COST * (len(self.changes) + 1)
+
+    def predict(self, p: np.ndarray, times: Optional[np.ndarray] = None) -> np.ndarray:
+        """
+        Return the model's speed for parameters p at ``times`` (s; default the window's).
+
+        A search or an iteration spread over steps keeps the times it began with: the
+        window may have thinned out since.
+        """
         drive = _drive(p)
-        times = np.asarray(self.t)
+        times = np.asarray(self.t if times is None else times)
         out = np.empty_like(times)
         state = self.start
         edges = self.changes + [(math.inf, 0.0)]
@@ -154,6 +168,23 @@ class _Window:
             if math.isfinite(t1):
                 state = drive.advance(state, command, t1 - t0)
         return out
+
+
+class _Iteration:
+    """
+    One Gauss-Newton iteration under way: the window's samples when it began, the parameters
+    p it started from, and the model evaluations to do (p, p + a step of each parameter,
+    then the proposed parameters) and done.
+    """
+
+    def __init__(self, window: _Window, p: np.ndarray, scale: np.ndarray, closing: bool):
+        self.window, self.p, self.closing = window, p.copy(), closing
+        self.times, self.measured = np.asarray(window.t), np.asarray(window.v)
+        self.steps = _STEP * scale
+        self.todo = [self.p] + [np.clip(self.p + np.eye(3)[i] * self.steps[i], _LOW, _HIGH)
+                                for i in range(3)]
+        self.done: List[np.ndarray] = []
+        self.new = self.hessian = self.noise = self.prior_inv = None
 
 
 class DriveTracker:
@@ -186,6 +217,7 @@ class DriveTracker:
         self._windows_done = 0
         self._searched = 0  # searches done (one per entry of _SEARCH_SAMPLES)
         self._search: Optional[dict] = None
+        self._iteration: Optional[_Iteration] = None
         self._window: Optional[_Window] = None
         self.reset(0.0, 0.0)
 
@@ -325,11 +357,14 @@ class DriveTracker:
 
     def update(self, t: float) -> None:
         """Do the bounded identification work of one control step at time t (s)."""
-        w = self._window
-        if w is None:
-            return
         if self._search is not None:
             self._search_some()
+            return
+        if self._iteration is not None:
+            self._iterate_some()
+            return
+        w = self._window
+        if w is None:
             return
         closing = (self._at_rest(w, t) and len(w.changes) > 0) or t - w.t0 > WINDOW_S
         if self._searched < len(_SEARCH_SAMPLES) and len(w.t) >= _SEARCH_SAMPLES[
@@ -337,7 +372,9 @@ class DriveTracker:
             self._begin_search(w)
             return
         if len(w.t) - w.fitted >= _SAMPLES_PER_ITERATION or (closing and len(w.t) > 3):
-            self._iterate(w, closing)
+            w.fitted = len(w.t)
+            self._iteration = _Iteration(w, self._p, self._scale, closing)
+            self._iterate_some()
         if closing:
             self._window = None
 
@@ -372,7 +409,8 @@ class DriveTracker:
                       for t in sorted({0.0, lag, 0.15, 0.4})
                       for r in sorted({x, 0.1, 0.3})]
         candidates.append(self._p.copy())  # the fit so far competes too
-        self._search = {'window': w, 'measured': np.asarray(w.v), 'candidates': candidates,
+        self._search = {'window': w, 'measured': np.asarray(w.v), 'times': np.asarray(w.t),
+                        'candidates': candidates,
                         'best': self._p, 'cost': math.inf,
                         'prior_inv': np.linalg.inv(self._prior_cov)}
 
@@ -380,30 +418,42 @@ class DriveTracker:
         search = self._search
         w, measured, prior_inv = search['window'], search['measured'], search['prior_inv']
         noise = 2.0 * _NOISE_FLOOR_MPS
-        for _ in range(_SEARCH_PER_STEP):
+        times = search['times']
+        work = 0
+        while work < _WORK_PER_STEP:
             if not search['candidates']:
                 self._p = search['best']
                 self._search = None
                 return
             q = search['candidates'].pop()
-            r = measured - w.predict(q)[:len(measured)]
+            work += w.cost(len(times))
+            r = measured - w.predict(q, times)
             d = q - self._prior
             cost = float(r @ r) / noise ** 2 + float(d @ prior_inv @ d)
             if cost < search['cost']:
                 search['best'], search['cost'] = q, cost
 
-    def _iterate(self, w: _Window, closing: bool) -> None:
-        w.fitted = len(w.t)
-        measured = np.asarray(w.v)
-        p = self._p
-        base = w.predict(p)
+    def _iterate_some(self) -> None:
+        """Do the pending iteration's model evaluations within a step's work; finish it."""
+        it = self._iteration
+        work = 0
+        while work < _WORK_PER_STEP and it.todo:
+            work += it.window.cost(len(it.times))
+            it.done.append(it.window.predict(it.todo.pop(0), it.times))
+            if len(it.done) == 4 and not it.todo:
+                self._solve(it)       # queues the proposed parameters' evaluation
+        if not it.todo and len(it.done) == 5:
+            self._iteration = None
+            self._accept(it)
+
+    def _solve(self, it: '_Iteration') -> None:
+        measured, p = it.measured, it.p
+        base = it.done[0]
         residual = measured - base
         noise = max(_NOISE_FLOOR_MPS, float(np.std(residual)) if len(residual) > 8 else 0.0)
         jac = np.empty((len(measured), 3))
         for i in range(3):
-            step = np.zeros(3)
-            step[i] = _STEP * self._scale[i]
-            jac[:, i] = (w.predict(np.clip(p + step, _LOW, _HIGH)) - base) / step[i]
+            jac[:, i] = (it.done[1 + i] - base) / it.steps[i]
         info = jac.T @ jac / noise ** 2
         prior_inv = np.linalg.inv(self._prior_cov)
         hessian = info + prior_inv
@@ -418,21 +468,32 @@ class DriveTracker:
         try:
             delta[free] = np.linalg.solve(hessian[np.ix_(free, free)], gradient[free])
         except np.linalg.LinAlgError:
+            it.done.append(base)    # no step: the iteration ends with p as it is
+            it.new = p
+            it.hessian = None
             return
         # A Gauss-Newton step no longer than the prior's spread keeps the fit on its branch.
         limit = np.max(np.abs(delta) / self._scale)
         if limit > 1.0:
             delta /= limit
-        new = np.clip(p + delta, _LOW, _HIGH)
+        it.new = np.clip(p + delta, _LOW, _HIGH)
+        it.noise, it.prior_inv, it.hessian = noise, prior_inv, hessian
+        it.todo.append(it.new)
+
+    def _accept(self, it: '_Iteration') -> None:
+        """Take the proposed parameters if they lower the cost; close the window if due."""
+        if it.hessian is None:
+            return
+        p, new, noise, prior_inv = it.p, it.new, it.noise, it.prior_inv
 
         def cost(q, r):
             d = q - self._prior
             return float(r @ r) / noise ** 2 + float(d @ prior_inv @ d)
 
-        if cost(new, measured - w.predict(new)) <= cost(p, residual):
+        if cost(new, it.measured - it.done[4]) <= cost(p, it.measured - it.done[0]):
             self._p = new
-        self._cov = np.linalg.inv(hessian)
-        if closing:
+        self._cov = np.linalg.inv(it.hessian)
+        if it.closing:
             # The window's information becomes the prior of the next one.
             self._prior = self._p.copy()
             self._prior_cov = self._cov + np.diag((0.05 * self._scale) ** 2)

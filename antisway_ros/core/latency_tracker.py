@@ -34,6 +34,7 @@ import math
 from typing import List, Optional, Tuple
 
 import numpy as np
+from scipy.signal import lfilter
 
 __all__ = ['LatencyTracker', 'PositionLatencyTracker', 'WINDOW_S', 'MAX_EXTRA_S',
            'POSITION_WINDOW_S', 'MAX_POSITION_EXTRA_S']
@@ -118,12 +119,9 @@ class LatencyTracker:
         # Semi-implicit Euler of the load's offset q = p - x: q'' = -omega^2 q - x''.
         # x'' from the speed's differences; the load at rest before the start.
         accel = np.gradient(v, _DT)
-        q, q_rate = 0.0, 0.0
-        out = np.empty_like(grid)
-        for k in range(len(grid)):
-            q_rate += (-omega2 * q - accel[k]) * _DT
-            q += q_rate * _DT
-            out[k] = q
+        # The same recursion as a filter (one call, not a Python loop over the grid):
+        # q_k = (2 - omega^2 dt^2) q_{k-1} - q_{k-2} - dt^2 x''_k.
+        out = lfilter([-_DT * _DT], [1.0, -(2.0 - omega2 * _DT * _DT), 1.0], accel)
         return grid, out / self._length
 
     def _fit(self) -> Optional[float]:
@@ -131,16 +129,15 @@ class LatencyTracker:
             return None
         t, theta = np.array(self._angles).T
         delays = np.arange(0.0, MAX_EXTRA_S + 1e-12, _GRID_S)
-        costs = np.empty_like(delays)
-        peak = 0.0
         # The answer once, on its grid; each delay only shifts where it is read.
         grid, answer = self._answer(float(t.max()))
-        for i, d in enumerate(delays):
-            model = np.interp(t - d, grid, answer)
-            peak = max(peak, float(np.max(np.abs(model))))
-            bias = float(np.mean(theta - model))
-            r = theta - model - bias
-            costs[i] = float(r @ r)
+        # Every delay at once: row i reads the answer at t - delays[i].
+        models = np.interp((t[None, :] - delays[:, None]).ravel(), grid, answer).reshape(
+            len(delays), len(t))
+        peak = float(np.max(np.abs(models)))
+        r = theta[None, :] - models
+        r -= r.mean(axis=1, keepdims=True)           # each delay's own bias taken off
+        costs = np.einsum('ij,ij->i', r, r)
         if peak < _MIN_SWAY_RAD:
             return None
         k = int(np.argmin(costs))

@@ -771,6 +771,7 @@ class AntiSwayController:
         tau0, plane = strategy.units(est, move.level_mps, braking_length)
         step = self._step_s() / tau0
         st = strategy.phase_state(move, plane, est, self._level, braking_length)
+        move.extra['samples'] = move.extra.get('samples', 0) + 1   # the strategy's clock
         if mode is Mode.START:
             decision = strategy.decide_start(move, st, plane, step)
             if decision.landed:

@@ -197,11 +197,18 @@ class ThreePhase:
         Minus the non-linear pendulum's miss of the plan being followed
         (:meth:`~antisway_ros.core.planner.PhasePlane.nonlinear_miss`), checked again
         every :data:`NONLINEAR_EVERY` samples: the miss changes slowly with the plan.
+        The two kinds of plan take their checks in different samples (one integration
+        per sample at most, a bound on the step's cost): a check that falls in the
+        sample of the other kind's waits one sample, unless it is the kind's first.
         """
         key = ('target', final, len(levels))  # one per kind of plan: each misses its own way
-        target, age = move.extra.get(key, (0j, NONLINEAR_EVERY))
-        if plan is not None and age >= NONLINEAR_EVERY and plane.sway_scale > 0.0:
+        target, age = move.extra.get(key, (0j, math.inf))
+        sample = move.extra.get('samples', 0)   # counted once per sample by the law
+        due = age >= NONLINEAR_EVERY and (math.isinf(age)
+                                          or move.extra.get('nonlinear_at') != sample)
+        if plan is not None and due and plane.sway_scale > 0.0:
             target, age = -plane.nonlinear_miss(st, levels[:len(plan)], plan, final), 0
+            move.extra['nonlinear_at'] = sample
         move.extra[key] = (target, age + 1)
         return target
 
