@@ -183,16 +183,33 @@ class BlockObserver:
             block = self.model(length).block
             f = expm(block.a_matrix * key[1])
             g_in = (f - np.eye(len(f))) @ block.b_vector
+            entry = (f, g_in, self._gain(length, key[1]))
+            self._cache[key] = entry
+        return entry
+
+    def _gain(self, length: float, dt: float) -> np.ndarray:
+        """
+        Return the steady-state Kalman gain, per 1 % of cable length and per step.
+
+        The model is exact per mm (above); the gain, a Riccati solution costing a couple
+        of milliseconds, changes little with the length: solved on a 1 % grid, it is
+        not solved again in every step of a hoist.
+        """
+        grid = round(math.log(length) / _GAIN_GRID)
+        key = ('gain', grid, dt)
+        gain = self._cache.get(key)
+        if gain is None:
+            block = self.model(math.exp(grid * _GAIN_GRID)).block
+            f = expm(block.a_matrix * dt)
             c = np.zeros(len(f))
             c[0] = 1.0
-            q = (self.ACCEL_NOISE_MPS2 ** 2 * key[1]) * np.outer(block.b_vector, block.b_vector)
+            q = (self.ACCEL_NOISE_MPS2 ** 2 * dt) * np.outer(block.b_vector, block.b_vector)
             q += 1e-12 * np.eye(len(f))
             r = np.array([[self.ANGLE_NOISE_RAD ** 2]])
             p = solve_discrete_are(f.T, c[:, None], q, r)
             gain = p @ c / float(c @ p @ c + r[0, 0])
-            entry = (f, g_in, gain)
-            self._cache[key] = entry
-        return entry
+            self._cache[key] = gain
+        return gain
 
     def reset_state(self, theta_rad: float, length: float, velocity_mps: float) -> tuple:
         """Return the state of a load hanging still in line with the cable at theta_rad."""
@@ -218,6 +235,10 @@ class BlockObserver:
     def state(self, w, length: float, velocity_mps: float) -> np.ndarray:
         """Return z (angles and rates) from the observer's state w."""
         return np.asarray(w) + self.model(length).block.b_vector * velocity_mps
+
+
+#: Step of the rigged observer's gain schedule, in log of the cable length (1 %).
+_GAIN_GRID = 0.01
 
 
 class CableLengthFilter:
