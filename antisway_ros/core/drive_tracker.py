@@ -172,9 +172,11 @@ class _Window:
 
 class _Iteration:
     """
-    One Gauss-Newton iteration under way: the window's samples when it began, the parameters
-    p it started from, and the model evaluations to do (p, p + a step of each parameter,
-    then the proposed parameters) and done.
+    One Gauss-Newton iteration under way, spread over control steps.
+
+    It keeps the window's samples as they were when it began, the parameters p it
+    started from, and the model evaluations to do (p, p + a step of each parameter, then
+    the proposed parameters) and done.
     """
 
     def __init__(self, window: _Window, p: np.ndarray, scale: np.ndarray, closing: bool):
