@@ -1018,10 +1018,15 @@ class AntiSwayController:
         self._move.extra['planned'] = planned or self._plans_move(est)
         if cfg.latency_identification and cfg.drive_compensation:
             self._position_latency.begin(t)
+        from_rest = (abs(est.velocity_mps) < 0.01 * cfg.v_max_mps
+                     and est.sway_amplitude_m < max(2.0 * cfg.dead_zone_sway_m,
+                                                    0.002 * est.pendulum_length_m))
+        if from_rest:
+            # The start's plan from rest was just solved for the level: the first
+            # terminal decision starts its Newton there, not from a coarse guess.
+            self._move.plan = self._strategy.start_plan(self._strategy.units(est, level)[1])
         if (cfg.latency_identification and cfg.drive_compensation
-                and not est.pendulum.rigged and abs(est.velocity_mps) < 0.01 * cfg.v_max_mps
-                and est.sway_amplitude_m < max(2.0 * cfg.dead_zone_sway_m,
-                                               0.002 * est.pendulum_length_m)):
+                and not est.pendulum.rigged and from_rest):
             # A start from rest (within the angle sensor's noise on a long cable): the
             # angle's answer to it tells the sensor's latency.
             self._latency.begin(t, est.velocity_mps, est.pendulum_length_m)

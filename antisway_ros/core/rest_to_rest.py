@@ -586,16 +586,23 @@ def _necessary_margin(problem: _Problem, sign: float) -> Callable[[float], float
     return margin
 
 
+#: Most margin evaluations of the lower bound's scan (about 1 ms each; the default
+#: drive's moves of D 1-50 m, L 2-20 m, Vmax 0.5-2 m/s take at most 214).
+_SCAN_EVALUATIONS = 500
+
+
 def _first_admissible(margin: Callable[[float], float], start: float, lipschitz: float) -> float:
     """
     Return T such that ``margin < 0`` on all of [start, T) (start: known to be below T*).
 
     Steps of ``-margin / lipschitz`` cannot skip a zero of a function with that
     Lipschitz constant, so every horizon passed over is proven infeasible; the scan
-    stops at the first T where the margin is >= 0 (or its steps become negligible).
+    stops at the first T where the margin is >= 0 (or its steps become negligible), or
+    after :data:`_SCAN_EVALUATIONS`: T is a proven bound all the same, only a looser
+    one (a drive of 0.1 m/s^2 crept on for 10^5 steps, two minutes of planning).
     """
     horizon = start
-    for _ in range(100000):
+    for _ in range(_SCAN_EVALUATIONS):
         m = margin(horizon)
         if m >= 0.0 or horizon > MAX_HORIZON_S:
             break

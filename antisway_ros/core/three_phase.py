@@ -58,6 +58,8 @@ LANDING_RADIUS = 0.05
 NONLINEAR_EVERY = 5
 #: Hoisting slower than this, m/s, is taken for the cable-length rate's noise (planning).
 HOIST_DEADBAND_MPS = 0.02
+#: Most drives whose plans from rest are kept (a drive fit renewed often makes more).
+_MEMO_SIZE = 64
 #: Largest residual (phase-plane radius) a last switch may leave; a worse one means the
 #: phase point missed its last arc, and the manoeuvre goes round once more instead.
 FINAL_SWITCH_RADIUS = 0.25
@@ -114,6 +116,30 @@ class ThreePhase:
 
     def __init__(self, config: ControllerConfig):
         self.config = config
+        self._memo: dict = {}
+
+    def _from_rest(self, kind: str, plane: PhasePlane, compute):
+        """
+        Return ``compute(plane)`` for a quantity of moves from a settled drive, memoised.
+
+        Such a quantity (the start's plan from rest, a whole move's travel, braking from
+        cruise without sway) depends on the drive in phase units only, and a move's start
+        asks for it up to three times in one sample: solved once per drive, not per call.
+        """
+        d = plane.drive
+        key = (kind, d.accel, d.jerk, d.lag)
+        if key not in self._memo:
+            if len(self._memo) >= _MEMO_SIZE:
+                self._memo.clear()
+            self._memo[key] = compute(plane)
+        return self._memo[key]
+
+    def start_plan(self, plane: PhasePlane) -> Optional[Tuple[float, float]]:
+        """Return the start's two-switch plan (tau0) from rest with a settled drive."""
+        def compute(plane):
+            rest = plane.state(0.0, 0.0, (0.0, 0.0, 0.0), 1.0)
+            return plane.two_switch_plan(rest, -1.0, 1.0)
+        return self._from_rest('start', plane, compute)
 
     # -- units and state ---------------------------------------------------------------
     def units(self, est: Estimate, level_mps: float,
@@ -160,20 +186,26 @@ class ThreePhase:
 
     def _full_move_travel(self, plane: PhasePlane) -> float:
         """Travel (v_level tau0) of start from rest + SHORT_MOVE_CRUISE + braking."""
-        rest = plane.state(0.0, 0.0, (0.0, 0.0, 0.0), 0.0)
-        up = plane.switch(rest, 1.0)
-        plan = plane.two_switch_plan(up, -1.0, 1.0) or (math.acos(0.25), math.acos(0.875))
-        cruise = plane.hold(plane.run(up, (1.0, -1.0), plan, 1.0), SHORT_MOVE_CRUISE)
-        bplan = (plane.two_switch_plan(plane.switch(cruise, -1.0), 1.0, 0.0)
-                 or (math.acos(0.875), math.acos(0.25)))
-        return plane.travel(rest, (1.0, -1.0, 1.0, -1.0, 1.0),
-                            (plan[0], plan[1], SHORT_MOVE_CRUISE, bplan[0], bplan[1]), 0.0)
+        def compute(plane):
+            rest = plane.state(0.0, 0.0, (0.0, 0.0, 0.0), 0.0)
+            up = plane.switch(rest, 1.0)
+            plan = self.start_plan(plane) or (math.acos(0.25), math.acos(0.875))
+            cruise = plane.hold(plane.run(up, (1.0, -1.0), plan, 1.0), SHORT_MOVE_CRUISE)
+            bplan = (plane.two_switch_plan(plane.switch(cruise, -1.0), 1.0, 0.0)
+                     or (math.acos(0.875), math.acos(0.25)))
+            return plane.travel(rest, (1.0, -1.0, 1.0, -1.0, 1.0),
+                                (plan[0], plan[1], SHORT_MOVE_CRUISE, bplan[0], bplan[1]), 0.0)
+        return self._from_rest('move', plane, compute)
+
+    def nominal_braking_travel(self, plane: PhasePlane) -> float:
+        """Return :func:`nominal_braking_travel` of the plane, memoised per drive."""
+        return self._from_rest('braking', plane, nominal_braking_travel)
 
     def expected_phase_s(self, est: Estimate, level_mps: float) -> float:
         """Return how long a start (or a braking) from a settled drive should take, s."""
         tau0, plane = self.units(est, level_mps)
         rest = plane.state(0.0, 0.0, (0.0, 0.0, 0.0), 1.0)
-        plan = plane.two_switch_plan(rest, -1.0, 1.0)
+        plan = self.start_plan(plane)
         arcs = sum(plan) if plan is not None else math.acos(0.25) + math.acos(0.875)
         return (arcs + plane.settle_time(plane.switch(rest, 1.0))) * tau0
 
@@ -185,7 +217,7 @@ class ThreePhase:
         plan = plane.two_switch_plan(braking, 1.0, 0.0, guess=move.brake_plan, target=target)
         move.brake_plan = plan  # it drifts slowly in cruise: the next sample's warm start
         if plan is None:
-            return nominal_braking_travel(plane)
+            return self.nominal_braking_travel(plane)
         return plane.travel(st, (-1.0, 1.0), plan, 0.0)
 
     @staticmethod
@@ -227,7 +259,7 @@ class ThreePhase:
             # (from cruise without sway) will do, refreshed as the cable length changes.
             length = est.pendulum_length_m
             if move.nominal is None or abs(move.nominal[0] - length) > 0.005 * length:
-                move.nominal = (length, nominal_braking_travel(plane))
+                move.nominal = (length, self.nominal_braking_travel(plane))
             travel = move.nominal[1]
         else:
             travel = self.braking_travel(move, st, plane)
