@@ -28,7 +28,6 @@ import os
 from pathlib import Path
 import re
 import resource
-import select
 import signal
 import subprocess
 import sys
@@ -40,6 +39,7 @@ from antisway_ros.core.errors import BagError
 from antisway_ros.nodes.recorder import bag_path_for, RecorderNode
 from antisway_ros.nodes.ros_common import message_class, qos_profile
 from mcap.reader import make_reader
+from processes import LoggedProcess
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -74,39 +74,11 @@ def metadata_count(bag_dir):
     return info['rosbag2_bagfile_information']['message_count']
 
 
-class Process:
+class Process(LoggedProcess):
     """A child process whose combined output is read line by line."""
 
     def __init__(self, args, preexec_fn=None):
-        env = dict(os.environ, PYTHONPATH=str(REPO_ROOT), PYTHONUNBUFFERED='1')
-        self.proc = subprocess.Popen(args, cwd=REPO_ROOT, env=env, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True,
-                                     preexec_fn=preexec_fn)
-        self.log = []
-
-    def wait_for(self, pattern, accept=lambda match: True):
-        deadline = time.monotonic() + GIVE_UP_S
-        while time.monotonic() < deadline:
-            ready, _, _ = select.select([self.proc.stdout], [], [], 0.1)
-            if not ready:
-                continue
-            line = self.proc.stdout.readline()
-            assert line, 'process exited early:\n' + ''.join(self.log)
-            self.log.append(line)
-            match = re.search(pattern, line)
-            if match and accept(match):
-                return match
-        raise AssertionError(f'no log line {pattern!r}:\n' + ''.join(self.log))
-
-    def finish(self):
-        rest, _ = self.proc.communicate(timeout=GIVE_UP_S)
-        self.log.append(rest)
-        return self.proc.returncode, ''.join(self.log)
-
-    def stop(self):
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.communicate()
+        super().__init__(args, GIVE_UP_S, preexec_fn)
 
 
 @pytest.fixture

@@ -30,6 +30,7 @@ import time
 
 from antisway_ros import interfaces
 from antisway_ros.nodes.ros_common import qos_profile
+from processes import log_text, start
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -73,19 +74,6 @@ class Observer(Node):
     def publish_rest(self):
         for pub, value in zip(self.reading_pubs, REST):
             pub.publish(Float64(data=value))
-
-
-def start(executable, ros_args, log_dir):
-    stderr = open(log_dir / f'{executable}.stderr', 'w+')
-    process = subprocess.Popen(
-        [sys.executable, '-m', 'antisway_ros', executable, '--ros-args', *ros_args],
-        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=stderr)
-    return process, stderr
-
-
-def log_text(stderr):
-    stderr.seek(0)
-    return stderr.read()
 
 
 @pytest.fixture

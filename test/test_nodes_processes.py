@@ -29,6 +29,7 @@ import time
 
 from antisway_ros import interfaces
 from antisway_ros.nodes.ros_common import qos_profile
+from processes import log_text, start
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -85,19 +86,6 @@ class Operator(Node):
         x, length, theta = self.state.position
         return (abs(x - TARGET_M) < 0.01 and abs(self.state.velocity[0]) < 0.01
                 and abs(length * math.sin(theta)) < 0.02)
-
-
-def start(executable, ros_args, log_dir):
-    stderr = open(log_dir / f'{executable}.stderr', 'w+')
-    process = subprocess.Popen(
-        [sys.executable, '-m', 'antisway_ros', executable, '--ros-args', *ros_args],
-        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=stderr)
-    return process, stderr
-
-
-def log_text(stderr):
-    stderr.seek(0)
-    return stderr.read()
 
 
 def test_controller_and_sim_gantry_processes_complete_a_move(tmp_path):

@@ -19,10 +19,7 @@ decoded by rclpy's own deserialiser (not the rosbags code the writer uses).
 """
 
 from datetime import datetime
-import os
 from pathlib import Path
-import re
-import select
 import signal
 import subprocess
 import sys
@@ -36,6 +33,7 @@ from antisway_ros.nodes.ros_common import message_class, qos_profile
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from mcap.reader import make_reader
+from processes import LoggedProcess
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -177,45 +175,15 @@ def test_help_prints_usage_and_exits_0():
     assert 'flush_period_s' in done.stdout
 
 
-class RecorderProcess:
+class RecorderProcess(LoggedProcess):
     """``python -m antisway_ros.nodes.recorder`` on sim time, its log read line by line."""
 
     def __init__(self, output_dir):
-        env = dict(os.environ, PYTHONPATH=str(REPO_ROOT), PYTHONUNBUFFERED='1')
-        self.proc = subprocess.Popen(
+        super().__init__(
             [sys.executable, '-m', 'antisway_ros.nodes.recorder', '--ros-args',
              '-p', f'output_dir:={output_dir}', '-p', 'bag_name:=run',
              '-p', 'flush_period_s:=0.05', '-p', 'use_sim_time:=true',
-             '--log-level', 'antisway_recorder:=debug'],
-            cwd=REPO_ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-            text=True)
-        self.log = []
-
-    def wait_for(self, pattern, accept=lambda match: True):
-        """Read log lines until one matches ``pattern`` and ``accept``; return the match."""
-        deadline = time.monotonic() + GIVE_UP_S
-        while time.monotonic() < deadline:
-            ready, _, _ = select.select([self.proc.stdout], [], [], 0.1)
-            if not ready:
-                continue
-            line = self.proc.stdout.readline()
-            assert line, 'recorder exited early:\n' + ''.join(self.log)
-            self.log.append(line)
-            match = re.search(pattern, line)
-            if match and accept(match):
-                return match
-        raise AssertionError(f'no log line {pattern!r}:\n' + ''.join(self.log))
-
-    def finish(self, signum):
-        self.proc.send_signal(signum)
-        rest, _ = self.proc.communicate(timeout=GIVE_UP_S)
-        self.log.append(rest)
-        return self.proc.returncode, ''.join(self.log)
-
-    def stop(self):
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.communicate()
+             '--log-level', 'antisway_recorder:=debug'], GIVE_UP_S)
 
 
 @pytest.fixture
