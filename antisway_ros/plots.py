@@ -34,14 +34,15 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 import numpy as np
 
-from .core.metrics import RunSeries
+from .core.metrics import RunSeries, true_phase_point
 from .core.switch_lines import SwitchLine
 
 __all__ = ['MODE_COLORS', 'mode_segments', 'plot_phase_plane', 'plot_time_series']
 
 #: Colour of each mode of :class:`antisway_ros.core.law.Mode` ('' = no controller step yet).
 MODE_COLORS = {'': '#bbbbbb', 'idle': '#888888', 'start': '#e6851e', 'cruise': '#3a9e3a',
-               'braking': '#d62728', 'settled': '#1f77b4', 'fault': '#7f3f98'}
+               'braking': '#d62728', 'settled': '#1f77b4', 'fault': '#7f3f98',
+               'regulating': '#bcbd22', 'planned': '#8c564b'}
 #: Colours of overlaid runs, in order.
 RUN_COLORS = ('#1f77b4', '#e7298a', '#ff7f0e', '#7570b3', '#a6761d', '#17becf')
 #: psi range of the switch lines, dimensionless: both targets and the arcs around them.
@@ -95,14 +96,26 @@ def _save(figure: Figure, path: Union[str, Path], dpi: float) -> Path:
     return path
 
 
+def _phase_points(series: RunSeries) -> Tuple[np.ndarray, np.ndarray]:
+    """Return the decision phase points, the true ones where the law plans or regulates."""
+    psi, phi = series.psi.copy(), series.phi.copy()
+    own = np.isin(series.mode, ('planned', 'regulating')) & ~np.isfinite(psi)
+    if own.any():
+        true_psi, true_phi = true_phase_point(series)
+        psi[own], phi[own] = true_psi[own], true_phi[own]
+    return psi, phi
+
+
 def plot_phase_plane(series_list: Sequence[RunSeries], labels: Sequence[str],
                      path: Union[str, Path], *, dpi: float = DPI) -> Path:
     """
     Draw the phase-plane trajectories over the switch lines into the PNG file ``path``.
 
     The trajectory is the phase point the law decided on (``psi``, ``phi``:
-    dimensionless, move frame, scaled with the velocity level and the cable length);
-    samples without it (NaN: no step, or idle) are left out.  The lines are the start
+    dimensionless, move frame, scaled with the velocity level and the cable length); a
+    planned motion and the terminal regulator decide on no switch line, and are drawn
+    at the true state's phase point (:func:`~antisway_ros.core.metrics.true_phase_point`);
+    other samples without one (NaN: no step, or idle) are left out.  The lines are the start
     (target (1, 0)) and braking (target (0, 0)) lines of both kinds at their ideal
     radius.  Returns the path written.
     """
@@ -119,16 +132,17 @@ def plot_phase_plane(series_list: Sequence[RunSeries], labels: Sequence[str],
         ax.plot(*SwitchLine('exact', mode).target, marker='o', color='black', ms=5, ls='none')
     seen_modes = set()
     for i, (series, label) in enumerate(zip(series_list, labels)):
+        psi_run, phi_run = _phase_points(series)
         if len(series_list) == 1:
             for mode, first, after in mode_segments(series):
                 # Each segment runs on to the next one's first point: no gap where it changes.
                 stop = min(after + 1, len(series.t))
-                if np.isfinite(series.psi[first:stop]).any():
+                if np.isfinite(psi_run[first:stop]).any():
                     seen_modes.add(mode)
-                    ax.plot(series.psi[first:stop], series.phi[first:stop], lw=1.6,
+                    ax.plot(psi_run[first:stop], phi_run[first:stop], lw=1.6,
                             color=MODE_COLORS[mode])
         else:
-            ax.plot(series.psi, series.phi, lw=_run_width(i),
+            ax.plot(psi_run, phi_run, lw=_run_width(i),
                     color=RUN_COLORS[i % len(RUN_COLORS)], label=label)
     ax.axhline(0.0, color='#cccccc', lw=0.8, zorder=0)
     ax.axvline(0.0, color='#cccccc', lw=0.8, zorder=0)

@@ -364,6 +364,19 @@ def test_plots_are_pngs_of_the_runs(nominal_bag, short_bag, tmp_path, capsys):
         assert has_color(pixels, RUN_COLORS[0]) and has_color(pixels, RUN_COLORS[1])
 
 
+def test_every_mode_of_the_law_has_a_colour_of_its_own():
+    # A minimum_time move (mode planned) and the terminal regulator crashed --plot.
+    colours = [MODE_COLORS[mode.value] for mode in Mode]
+    assert len(set(colours)) == len(colours)
+
+
+def test_the_minimum_time_sample_bag_plots(tmp_path):
+    bag = REPO_ROOT / 'bags' / 'samples' / 'minimum_time_8m'
+    assert analyze.main([str(bag), '--plot', str(tmp_path)]) == 0
+    # The trajectory is drawn in the colour of its mode: the planned motion's.
+    assert has_color(png_pixels(tmp_path / 'phase_plane.png'), MODE_COLORS['planned'])
+
+
 def bad_bag(case, tmp_path, good_bag, short_run):
     """Make the bad bag of ``case``; return (its path, a word of the expected message)."""
     path = tmp_path / case

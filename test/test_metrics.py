@@ -17,6 +17,7 @@ import math
 
 from antisway_ros.core.drive import DriveModel
 from antisway_ros.core.metrics import compute_metrics, RunSeries, sway_amplitude
+from antisway_ros.core.metrics import true_phase_point
 from antisway_ros.core.plant import GantryPlant, PlantConfig, Rigging
 import numpy as np
 import pytest
@@ -77,6 +78,24 @@ def test_a_position_outside_the_tolerance_is_not_settled():
 def test_switches_count_sign_reversals_only():
     assert compute_metrics(series()).switch_count == 0          # +1 then 0: no reversal
     assert compute_metrics(series(command_flip=True)).switch_count == 2
+
+
+@pytest.mark.parametrize('target', [10.0, -10.0])
+def test_the_true_phase_point_is_theorys_in_the_move_frame(target):
+    # Cruise at 1 m/s with the load still: psi = 1 toward the target (THEORY section 1:
+    # the cruise centre); a free swing at rest: phi = -theta sqrt(g L) / Vmax and
+    # psi = L theta' / Vmax, its circle of radius A omega / Vmax.
+    run = series(target=target, end_x=10.0)
+    sign = 1.0 if target > 0 else -1.0
+    psi, phi = true_phase_point(run)
+    assert np.all(np.isnan(psi[run.t < 0.5]))
+    cruise = (run.t > 2.0) & (run.t < 10.0)
+    assert psi[cruise] == pytest.approx(sign * 1.0) and phi[cruise] == pytest.approx(0.0)
+    swing = run.t > 12.5
+    radius = np.hypot(psi[swing], phi[swing])
+    assert radius == pytest.approx(0.01 * OMEGA, rel=1e-3)
+    k = int(np.argmax(swing))
+    assert phi[k] == pytest.approx(-sign * run.sway_angle_rad[k] * math.sqrt(G * L))
 
 
 def test_a_run_without_a_target_is_refused():

@@ -55,7 +55,7 @@ import yaml
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 SAMPLES = REPO_ROOT / 'bags' / 'samples'
-NORMAL = ('nominal_20m', 'hoisting_10_to_4m')
+NORMAL = ('nominal_20m', 'hoisting_10_to_4m', 'minimum_time_8m')
 DROPOUT = 'dropout_during_cruise'
 NAMES = NORMAL + (DROPOUT,)
 TOTAL_SIZE_LIMIT_B = 5_000_000
@@ -345,3 +345,14 @@ def test_the_replay_node_on_sim_time_gets_the_recorded_commands_back(tmp_path, n
         return
     assert report.identical, report.summary()
     assert report.steps == recorded
+
+
+def test_the_minimum_time_sample_is_a_planned_move_faster_than_the_three_phases(bags):
+    report = live_report('minimum_time_8m')
+    assert report['controller']['strategy'] == 'minimum_time'
+    bag = bags['minimum_time_8m']
+    modes = set(Decisions.from_messages([m for _, m in bag[interfaces.CONTROLLER_STATE]]).modes)
+    assert 'planned' in modes and 'cruise' not in modes
+    # THEORY's three-phase time D/Vmax + 2.0215 tau0, in closed form: the plan beats it.
+    three_phase_s = 8.0 / 1.0 + 2.0215 * math.sqrt(5.0 / 9.80665)
+    assert report['transfer_time_s'] < three_phase_s - 0.3

@@ -41,13 +41,14 @@ Definitions (all from the time series; units in the names):
 
 from dataclasses import asdict, dataclass, field
 import math
-from typing import Dict, Sequence
+from typing import Dict, Sequence, Tuple
 
 import numpy as np
 
 from .params import ParamSpec
 
 __all__ = ['RunSeries', 'Metrics', 'compute_metrics', 'sway_amplitude', 'modal_displacements',
+           'true_phase_point',
            'POSITION_TOLERANCE',
            'SWAY_TOLERANCE',
            'THREE_PHASE_EXTRA', 'HALF_MOVE_TRAVEL']
@@ -127,6 +128,31 @@ class RunSeries:
     def load_position_m(self) -> np.ndarray:
         """Horizontal load position, m."""
         return self.trolley_position_m + self.load_displacement_m
+
+
+def true_phase_point(series: RunSeries) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return (psi, phi) of the true state: the law's phase point, computed from the plant.
+
+    In the move frame (the direction from the trolley to the target) and in units of
+    ``v_max_mps``: psi the load's horizontal velocity, phi = -theta sqrt(g L) (THEORY
+    section 1), so a planned motion, which decides on no switch line, can be drawn in
+    the same plane.  NaN before the first target.
+    """
+    target = series.target_position_m
+    has_target = np.isfinite(target)
+    direction = np.full(len(series.t), np.nan)
+    if has_target.any():
+        first = int(np.argmax(has_target))
+        sign = 1.0 if target[first] >= series.trolley_position_m[first] else -1.0
+        direction[has_target] = sign
+    theta, length = series.sway_angle_rad, series.cable_length_m
+    load_velocity = (series.trolley_velocity_mps
+                     + length * series.sway_rate_radps * np.cos(theta)
+                     + series.cable_rate_mps * np.sin(theta))
+    psi = direction * load_velocity / series.v_max_mps
+    phi = -direction * theta * np.sqrt(series.g_mps2 * length) / series.v_max_mps
+    return psi, phi
 
 
 def modal_displacements(series: RunSeries) -> tuple:
