@@ -13,4 +13,13 @@
 # limitations under the License.
 """Time-optimal anti-sway control of a gantry crane's suspended load, for ROS 2 Jazzy."""
 
+import os
+
 __version__ = '0.1.0'
+
+# The law's matrices have 2 to 10 rows: a BLAS thread pool cannot speed them up, and
+# handing each small product to its threads costs a control step milliseconds whenever
+# the machine is busy (the hook + load plan's exponentials took 4 ms a call, 25 ms a
+# step, on this 2-core machine under load).  One thread, unless the user chose a number;
+# it takes effect where this package is imported before numpy, as in every executable.
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')

@@ -33,6 +33,9 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 # Discovery must not reach peers named by the caller's shell.
 os.environ['ROS_STATIC_PEERS'] = ''
 os.environ['MPLBACKEND'] = 'Agg'
+# As the package sets for its executables (antisway_ros/__init__.py): test modules import
+# numpy before the package, and the nodes they start inherit the environment.
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 # colcon's output folders, should someone build inside the repository itself.
