@@ -401,6 +401,30 @@ def test_hook_and_load_plan_is_feasible():
     assert plan.lower_bound_s <= plan.time_s
 
 
+def test_one_instant_of_a_hook_and_load_plan_costs_one_matrix_exponential(monkeypatch):
+    # A control step asks the position and every row of the pendulum state at one
+    # instant; each used to be its own exponential (25 ms a step under load).
+    plan = minimum_time_move(4.0, 1.0, hook_and_load(10.0, 1.5, 5.0))
+    chain = type(plan._chain)
+    calls = []
+    original = chain.step_maps
+    monkeypatch.setattr(chain, 'step_maps',
+                        lambda self, d: calls.append(len(d)) or original(self, d))
+    u = 0.37 * plan.time_s
+    z = plan.pendulum_state_at(u)
+    x = plan.position_at(u)
+    assert calls == [1]
+    plan.ramp_output_at(u + 0.01)
+    assert calls == [1, 1]
+    # Nothing stale: the same instants asked as an array (another key, computed anew).
+    u2 = 0.81 * plan.time_s
+    both = plan.position_at(np.array([u, u2]))
+    assert both.tolist() == pytest.approx([x, plan.position_at(u2)], rel=1e-12, abs=1e-12)
+    assert plan.position_at(u) == x
+    rows = plan.pendulum_state_at(u)
+    assert rows.tolist() == z.tolist()
+
+
 # --------------------------------------------------------------------------------------
 # Bad input
 

@@ -1241,6 +1241,10 @@ class RestToRestPlan:
     _chain: _Chain = field(repr=False)
     _inputs: np.ndarray = field(repr=False)
     _states: np.ndarray = field(repr=False)
+    #: The last times asked for and their (states, inputs): a law asks the position and
+    #: each row of the pendulum state at one instant, and each would be an exponential.
+    #: (One tuple in a list, replaced whole: a reader in another thread sees a pair.)
+    _last: list = field(default_factory=lambda: [(None, None)], repr=False)
 
     @property
     def bracket(self) -> Tuple[float, float]:
@@ -1261,6 +1265,17 @@ class RestToRestPlan:
         """Return an output at times t (s), exact: the step's map from its knot."""
         c, d = output
         times = np.atleast_1d(np.asarray(t, dtype=float))
+        key = times.tobytes()
+        last_key, found = self._last[0]
+        if last_key != key:
+            found = self._states_at(times)
+            self._last[0] = (key, found)
+        states, inputs = found
+        values = states @ c + d * inputs
+        return float(values[0]) if np.ndim(t) == 0 else values
+
+    def _states_at(self, times: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Return the chain's states and held inputs at the times (s), exact."""
         chain = self._chain
         # Before 0 the plan has not started (its first knot); from time_s on it is at rest.
         states = np.tile(chain.target_state(), (len(times), 1))
@@ -1276,8 +1291,7 @@ class RestToRestPlan:
             inputs[inside] = self._inputs[k]
         if len(self._inputs):
             inputs[times <= 0.0] = self._inputs[0]
-        values = states @ c + d * inputs
-        return float(values[0]) if np.ndim(t) == 0 else values
+        return states, inputs
 
     def ramp_output_at(self, t):
         """Return the ramp-generator output r(t), m/s (t in s; scalar or array)."""
