@@ -21,6 +21,7 @@ pendulum response are integrated numerically along that plan with scipy's DOP853
 
 import cmath
 import math
+import random
 
 from antisway_ros.core.drive import Drive, DriveModel
 from antisway_ros.core.errors import ParameterError
@@ -190,3 +191,18 @@ def test_scaled_units_are_the_same_motion():
 def test_drive_model_errors_name_the_field(kwargs, field):
     with pytest.raises(ParameterError, match=field):
         DriveModel(**kwargs)
+
+
+def test_advance_is_advance_with_travel_without_the_travel_bit_for_bit():
+    # advance() has its own loop (the planner's hot path); it must be the same state.
+    rng = random.Random(8)
+    for drive in (Drive(3.0, math.inf, 0.05), Drive(2.0, 5.0, 0.1), Drive(4.0, 3.0, 0.0),
+                  Drive(math.inf, math.inf, 0.2), Drive(1.5, 2.0, 0.3)):
+        for _ in range(300):
+            accel = drive.accel if math.isfinite(drive.accel) else 1.0
+            state = (rng.uniform(-1.5, 1.5), rng.uniform(-accel, accel) if
+                     math.isfinite(drive.jerk) else 0.0, rng.uniform(-1.5, 1.5))
+            command = rng.choice((-1.0, 0.0, 1.0, rng.uniform(-1.0, 1.0)))
+            duration = rng.choice((0.0, -0.1, rng.uniform(0.0, 0.05), rng.uniform(0.0, 3.0)))
+            assert drive.advance(state, command, duration) == \
+                drive.advance_with_travel(state, command, duration)[0]

@@ -223,8 +223,30 @@ class Drive:
                 p_travel + (v0 - p0) * lag * -math.expm1(-tau / lag))
 
     def advance(self, state: DriveState, command: float, duration: float) -> DriveState:
-        """Return the state after holding ``command`` for ``duration`` (exact)."""
-        return self.advance_with_travel(state, command, duration)[0]
+        """
+        Return the state after holding ``command`` for ``duration`` (exact).
+
+        :meth:`advance_with_travel` without the travel: the planner's searches advance
+        the drive thousands of times a step and never ask how far it went.  The same
+        expressions give the same state, bit for bit.
+        """
+        ref, rate, vel = state
+        if duration <= 0.0:
+            return state
+        left, lag = duration, self.lag
+        for tau, r0, a0, jerk in self.pieces(ref, rate, command):
+            span = min(tau, left)
+            r_end = r0 + (a0 + 0.5 * jerk * span) * span
+            if lag == 0.0:
+                vel = r_end
+            else:
+                p0 = r0 - lag * a0 + lag * lag * jerk
+                p_end = r_end - lag * (a0 + jerk * span) + lag * lag * jerk
+                vel = p_end + (vel - p0) * math.exp(-span / lag)
+            if tau >= left:
+                return (r_end, a0 + jerk * left, vel)
+            left -= tau
+        raise AssertionError('the last piece of a ramp plan lasts for ever')  # pragma: no cover
 
     def travel(self, state: DriveState, command: float, duration: float) -> float:
         """Return the trolley travel while holding ``command`` for ``duration`` (exact)."""

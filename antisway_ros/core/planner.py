@@ -49,9 +49,8 @@ bounded number of evaluations, whatever the drive's settle time.
 """
 
 import cmath
-from dataclasses import dataclass
 import math
-from typing import Optional, Sequence, Tuple
+from typing import NamedTuple, Optional, Sequence, Tuple
 
 from .drive import Drive, DriveState
 
@@ -74,10 +73,12 @@ def clockwise_angle(point: complex, to: complex, centre: complex) -> float:
     return a % TWO_PI
 
 
-@dataclass(frozen=True)
-class PhaseState:
+class PhaseState(NamedTuple):
     """
     Equivalent state for the held command, with the drive's state (phase-plane units).
+
+    A named tuple, not a dataclass: a braking decision builds thousands of them, and a
+    frozen dataclass's constructor costs twice as much.
 
     Attributes
     ----------
