@@ -59,6 +59,43 @@ def test_move_with_hoisting_from_10_to_4_m_meets_the_bounds():
     assert record.metrics.position_error_m < 0.010
 
 
+def test_the_braking_decision_does_not_search_every_sample(monkeypatch):
+    # Every braking sample used to scan for a last switch (41 residual evaluations) that
+    # on the first braking arc never lands: searched again only every few samples now,
+    # and a moment that landed a sample ago is refined without the scan.
+    from antisway_ros.core.planner import PhasePlane
+    evaluations, per_sample = [0], []
+    original = PhasePlane.residual_after
+
+    def counted(self, *args, **kwargs):
+        evaluations[0] += 1
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(PhasePlane, 'residual_after', counted)
+    law = AntiSwayController(ControllerConfig(rail_min_m=-100.0, rail_max_m=100.0))
+
+    class Counting:
+        def set_target(self, position_m, t):
+            law.set_target(position_m, t)
+
+        def step(self, measurements, t):
+            evaluations[0] = 0
+            out = law.step(measurements, t)
+            per_sample.append((str(out.mode), evaluations[0]))
+            return out
+
+    plant = PlantConfig(cable_length_m=10.0, sensors=QUIET)
+    record = run_closed_loop(plant, Counting(), [(0.5, 20.0)], 30.0, 3, v_max_mps=1.0)
+    assert record.metrics.settled and record.metrics.transfer_time_s <= 22.6
+    braking = [n for mode, n in per_sample if mode == 'Mode.BRAKING']
+    assert len(braking) > 100
+    # A full search is 25 scan points and 16 golden-section steps, a refinement 3 + 16.
+    # Searching every sample made 61 full searches of this braking; one in four, 18.
+    assert max(braking) <= 41
+    assert sum(n == 41 for n in braking) <= 25
+    assert sum(n == 19 for n in braking) >= 10
+
+
 def run(target, *, start=0.0, v_max=1.0, cable=10.0, sensors=QUIET, targets=None,
         duration=30.0, drive=DriveModel(), **law):
     config = ControllerConfig(v_max_mps=v_max, rail_min_m=-100.0, rail_max_m=100.0,

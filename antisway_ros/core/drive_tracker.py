@@ -221,6 +221,7 @@ class DriveTracker:
         self._search: Optional[dict] = None
         self._iteration: Optional[_Iteration] = None
         self._window: Optional[_Window] = None
+        self.worked = False  # identification work done in the last update
         self.reset(0.0, 0.0)
 
     # -- state -------------------------------------------------------------------------
@@ -358,7 +359,13 @@ class DriveTracker:
             self._window.add(t, velocity)
 
     def update(self, t: float) -> None:
-        """Do the bounded identification work of one control step at time t (s)."""
+        """
+        Do the bounded identification work of one control step at time t (s).
+
+        ``worked`` says afterwards whether this step did any: the law then leaves its
+        own costly jobs to another step.
+        """
+        self.worked = self._search is not None or self._iteration is not None
         if self._search is not None:
             self._search_some()
             return
@@ -377,6 +384,7 @@ class DriveTracker:
             w.fitted = len(w.t)
             self._iteration = _Iteration(w, self._p, self._scale, closing)
             self._iterate_some()
+            self.worked = True
         if closing:
             self._window = None
 

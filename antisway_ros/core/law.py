@@ -572,6 +572,10 @@ class AntiSwayController:
         if move is None:
             if mode not in (Mode.IDLE, Mode.SETTLED):
                 self._machine.transition('stop', t)
+            elif not self._estimator.tracker.worked:
+                # A sample with nothing to do solves ahead what a move's first sample
+                # would (one plan from rest per sample, see ThreePhase.prepare).
+                self._strategy.prepare(est)
             self._level = 0.0
             return ControlOutput(0.0, self._machine.mode,
                                  target_position_m=self._target_or_nan())
@@ -772,6 +776,8 @@ class AntiSwayController:
         step = self._step_s() / tau0
         st = strategy.phase_state(move, plane, est, self._level, braking_length)
         move.extra['samples'] = move.extra.get('samples', 0) + 1   # the strategy's clock
+        if self._estimator.tracker.worked:
+            strategy.busy(move)  # the drive fit had this sample: the law's checks wait
         if mode is Mode.START:
             decision = strategy.decide_start(move, st, plane, step)
             if decision.landed:

@@ -43,6 +43,9 @@ class PaperRelay(ThreePhase):
         level = s * held_mps / v
         return PhaseState(complex(psi - level, phi), level, (level, 0.0, level))
 
+    def prepare(self, est) -> None:
+        """Solve nothing ahead: the paper's relay plans nothing."""
+
     def decision_point(self, st: PhaseState, plane: PhasePlane) -> complex:
         """Return the measured phase point."""
         return st.point

@@ -250,23 +250,30 @@ class PhasePlane:
             r, rate, vel = drive.advance(state, level, u_time)
             return rate if lag == 0.0 else (r - vel) / lag
 
-        def rhs(v, acc):
-            return (v[1], -k * acc * math.cos(v[0]) - math.sin(v[0]),
-                    v[3], -k * acc - v[2])
-
+        cos, sin = math.cos, math.sin
+        # The RK4 stages written out on scalars (the step's hot loop); the linear
+        # pendulum's rates are -k acc - theta, the full one's -k acc cos - sin.
+        y0, y1, y2, y3 = y
         for a, b in zip(knots, knots[1:]):
             n = max(1, math.ceil((b - a) / _NONLINEAR_STEP))
             h = (b - a) / n
+            half, sixth = 0.5 * h, h / 6.0
             for i in range(n):
                 t0 = a + i * h
                 # Inside a piece: the one-sided acceleration at its edges.
                 a0, am, a1 = accel(t0 + 1e-9), accel(t0 + 0.5 * h), accel(t0 + h - 1e-9)
-                k1 = rhs(y, a0)
-                k2 = rhs([v + 0.5 * h * d for v, d in zip(y, k1)], am)
-                k3 = rhs([v + 0.5 * h * d for v, d in zip(y, k2)], am)
-                k4 = rhs([v + h * d for v, d in zip(y, k3)], a1)
-                for j in range(4):
-                    y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+                p1, q1, r1, s1 = y1, -k * a0 * cos(y0) - sin(y0), y3, -k * a0 - y2
+                u0, u1, u2, u3 = y0 + half * p1, y1 + half * q1, y2 + half * r1, y3 + half * s1
+                p2, q2, r2, s2 = u1, -k * am * cos(u0) - sin(u0), u3, -k * am - u2
+                u0, u1, u2, u3 = y0 + half * p2, y1 + half * q2, y2 + half * r2, y3 + half * s2
+                p3, q3, r3, s3 = u1, -k * am * cos(u0) - sin(u0), u3, -k * am - u2
+                u0, u1, u2, u3 = y0 + h * p3, y1 + h * q3, y2 + h * r3, y3 + h * s3
+                p4, q4, r4, s4 = u1, -k * a1 * cos(u0) - sin(u0), u3, -k * a1 - u2
+                y0 += sixth * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
+                y1 += sixth * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
+                y2 += sixth * (r1 + 2.0 * r2 + 2.0 * r3 + r4)
+                y3 += sixth * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
+        y[:] = [y0, y1, y2, y3]
         return drive.advance(state, level, tau)
 
     # -- the terminal plan -------------------------------------------------------------
@@ -385,8 +392,8 @@ class PhasePlane:
         return best[1], best[2]
 
     def best_final_switch(self, s: PhaseState, final: float, accept: float = math.inf,
-                          target: complex = 0j,
-                          horizon: float = math.inf) -> Tuple[float, float]:
+                          target: complex = 0j, horizon: float = math.inf,
+                          near: Optional[float] = None) -> Tuple[float, float]:
         """
         Return (time, residual magnitude) of the best moment for the last switch.
 
@@ -399,6 +406,11 @@ class PhasePlane:
         early minima that do not land: taking the first one below a loose bound would
         stop it with much of the sway left.)  No moment beyond ``horizon`` is returned:
         an arc that would have to run longer to land switches at its horizon's best.
+
+        ``near`` (tau0 from now) is where the previous sample found a landing moment,
+        moved on by one sample: if the residual still has a landing minimum within one
+        scan interval of it, that minimum is refined without the scan (the scan would
+        find the same one: the earlier minima did not land a sample ago).
         """
         t_settle = self.settle_time(s)
         if horizon < t_settle:
@@ -417,6 +429,11 @@ class PhasePlane:
         if t_settle <= 1e-3:
             return after
         n = _SCAN_POINTS
+        h = t_settle / n
+        if near is not None and h <= near <= t_settle - h:
+            bracket = (resid(near - h), resid(near), resid(near + h))
+            if bracket[1] <= min(bracket[0], bracket[2]) and bracket[1] <= accept:
+                return self._golden(resid, near - h, near + h)
         grid = [t_settle * k / n for k in range(n + 1)]
         values = [resid(tau) for tau in grid]
         minima = [k for k in range(n) if values[k] <= values[k + 1]
@@ -428,7 +445,12 @@ class PhasePlane:
             first = min(minima, key=lambda k: values[k]) if minima else None
             if first is None or values[first] >= after[1]:
                 return after
-        lo, hi = grid[max(first - 1, 0)], grid[first + 1]
+        best, r_best = self._golden(resid, grid[max(first - 1, 0)], grid[first + 1])
+        return (0.0, values[0]) if first == 0 and values[0] <= r_best else (best, r_best)
+
+    @staticmethod
+    def _golden(resid, lo: float, hi: float) -> Tuple[float, float]:
+        """Return (tau, resid(tau)) at the minimum of resid in [lo, hi] (golden section)."""
         golden = 0.5 * (math.sqrt(5.0) - 1.0)
         m1, m2 = hi - golden * (hi - lo), lo + golden * (hi - lo)
         r1, r2 = resid(m1), resid(m2)
@@ -441,5 +463,4 @@ class PhasePlane:
                 lo, m1, r1 = m1, m2, r2
                 m2 = lo + golden * (hi - lo)
                 r2 = resid(m2)
-        best, r_best = (m1, r1) if r1 <= r2 else (m2, r2)
-        return (0.0, values[0]) if first == 0 and values[0] <= r_best else (best, r_best)
+        return (m1, r1) if r1 <= r2 else (m2, r2)

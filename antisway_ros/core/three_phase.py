@@ -63,6 +63,22 @@ _MEMO_SIZE = 64
 #: Largest residual (phase-plane radius) a last switch may leave; a worse one means the
 #: phase point missed its last arc, and the manoeuvre goes round once more instead.
 FINAL_SWITCH_RADIUS = 0.25
+#: A last-switch search that finds nothing within FAR_FACTOR x its acceptance radius is
+#: done again only every FAR_RESCAN samples on that arc (the first braking arc, which a
+#: two-switch plan always ends: 25-40 residual evaluations a sample saved).
+FAR_FACTOR = 2.0
+FAR_RESCAN = 4
+
+
+#: Relative spacing of the drives whose plans from rest are solved (log scale).
+MEMO_GRID = 1e-3
+
+
+def _on_grid(value: float) -> float:
+    """Return a drive parameter (> 0, or 0, or inf) on the grid of MEMO_GRID."""
+    if value == 0.0 or math.isinf(value):
+        return value
+    return math.exp(round(math.log(value) / MEMO_GRID) * MEMO_GRID)
 
 
 @dataclass
@@ -125,14 +141,38 @@ class ThreePhase:
         Such a quantity (the start's plan from rest, a whole move's travel, braking from
         cruise without sway) depends on the drive in phase units only, and a move's start
         asks for it up to three times in one sample: solved once per drive, not per call.
+        The drive is taken to :data:`MEMO_GRID` (0.1 %): the cable length's noise moves
+        it by less, and a sample ahead (:meth:`prepare`) solves what a target will ask.
         """
-        d = plane.drive
-        key = (kind, d.accel, d.jerk, d.lag)
+        key = self._key(kind, plane)
         if key not in self._memo:
             if len(self._memo) >= _MEMO_SIZE:
                 self._memo.clear()
-            self._memo[key] = compute(plane)
+            drive = Drive(*(_on_grid(v) for v in key[1:]))
+            self._memo[key] = compute(PhasePlane(drive, plane.tau0_s, plane.sway_scale))
         return self._memo[key]
+
+    @staticmethod
+    def _key(kind: str, plane: PhasePlane) -> tuple:
+        d = plane.drive
+        return (kind, _on_grid(d.accel), _on_grid(d.jerk), _on_grid(d.lag))
+
+    def prepare(self, est: Estimate) -> None:
+        """
+        Solve one plan from rest that a move at Vmax would ask for, if not yet known.
+
+        For a sample with nothing else to do (no move): a move's first sample asks for
+        the start's plan, the nominal braking and a whole move's travel, which on a slow
+        S-curve drive cost milliseconds together.  One of them per sample, for the
+        drive and cable length as they are, so that a target finds them solved.
+        """
+        _, plane = self.units(est, self.config.v_max_mps)
+        for kind, solve in (('start', self.start_plan),
+                            ('braking', self.nominal_braking_travel),
+                            ('move', self._full_move_travel)):
+            if self._key(kind, plane) not in self._memo:
+                solve(plane)
+                return
 
     def start_plan(self, plane: PhasePlane) -> Optional[Tuple[float, float]]:
         """Return the start's two-switch plan (tau0) from rest with a settled drive."""
@@ -222,27 +262,33 @@ class ThreePhase:
 
     @staticmethod
     def _target(move: Move, final: float, plane: PhasePlane, st: PhaseState,
-                levels: Tuple[float, ...], plan) -> complex:
+                levels: Tuple[float, ...], plan, busy: bool = False) -> complex:
         """
         Return the equivalent state a phase ending at ``final`` aims at (phase units).
 
         Minus the non-linear pendulum's miss of the plan being followed
         (:meth:`~antisway_ros.core.planner.PhasePlane.nonlinear_miss`), checked again
         every :data:`NONLINEAR_EVERY` samples: the miss changes slowly with the plan.
-        The two kinds of plan take their checks in different samples (one integration
-        per sample at most, a bound on the step's cost): a check that falls in the
-        sample of the other kind's waits one sample, unless it is the kind's first.
+        A sample does one costly job at most (a bound on the step's cost): a check that
+        falls in a sample that had one already (the other kind's check, or a full
+        search for the last switch: ``busy``, or :meth:`busy`) waits a sample, unless
+        it is the kind's first.
         """
         key = ('target', final, len(levels))  # one per kind of plan: each misses its own way
         target, age = move.extra.get(key, (0j, math.inf))
         sample = move.extra.get('samples', 0)   # counted once per sample by the law
-        due = age >= NONLINEAR_EVERY and (math.isinf(age)
-                                          or move.extra.get('nonlinear_at') != sample)
+        due = age >= NONLINEAR_EVERY and (math.isinf(age) or not (
+            busy or move.extra.get('busy_at') == sample))
         if plan is not None and due and plane.sway_scale > 0.0:
             target, age = -plane.nonlinear_miss(st, levels[:len(plan)], plan, final), 0
-            move.extra['nonlinear_at'] = sample
+            ThreePhase.busy(move)
         move.extra[key] = (target, age + 1)
         return target
+
+    @staticmethod
+    def busy(move: Move) -> None:
+        """Note that this sample has done its one costly job (the law's, or this law's)."""
+        move.extra['busy_at'] = move.extra.get('samples', 0)
 
     def stopping_position(self, move: Move, st: PhaseState, plane: PhasePlane,
                           est: Estimate, tau0: float) -> float:
@@ -334,12 +380,29 @@ class ThreePhase:
         move.extra['arc'] = arc
         horizon = max(plane.longest_arc() - (arc[1] - 1) * step, 0.0)
         last = None
-        if c != final:
+        # A search of this arc a few samples ago found no moment within FAR_FACTOR x
+        # accept: the residual moves by far less than that in a few samples, so none
+        # can land before the next search (it bounds the braking step's cost).
+        # (A search due in a sample that has had its costly job waits for the next.)
+        far = move.extra.get('far')
+        far = far is not None and far[0] == c and (
+            arc[1] - far[1] < FAR_RESCAN
+            or move.extra.get('busy_at') == move.extra.get('samples', 0))
+        if c != final and not far:
+            # A moment that landed a sample ago on this arc seeds the search (one
+            # refinement instead of a scan: it bounds the braking step's cost).
+            seed = move.extra.get('landing')
+            near = (seed[2] - step if seed is not None and seed[:2] == (c, arc[1] - 1)
+                    else None)
             # (The plan is the last arc: its check uses the previous sample's time.)
             target = self._target(move, final, plane, st, (c,),
-                                  move.extra.get('last_when'))
+                                  move.extra.get('last_when'), busy=near is None)
+            if near is None:
+                self.busy(move)
             when, residual = plane.best_final_switch(st, final, LANDING_RADIUS, target,
-                                                     horizon)
+                                                     horizon, near)
+            move.extra['landing'] = (c, arc[1], when) if residual <= LANDING_RADIUS else None
+            move.extra['far'] = (c, arc[1]) if residual > FAR_FACTOR * accept else None
             if residual <= accept:
                 last = (when, residual)
                 move.extra['last_when'] = (when,)
