@@ -61,6 +61,7 @@ class PendulumModel:
     gains: Tuple[float, ...]     # beta_i
     loads: Tuple[float, ...]     # c_i
     equivalent_length_m: float
+    mass_ratio: float = 1.0      # load mass / hook mass (a rigged load only)
 
     @classmethod
     def build(cls, cable_length_m: float, rigging_length_m: float = 0.0,
@@ -82,7 +83,7 @@ class PendulumModel:
         omegas = tuple(float(math.sqrt(v)) for v in w2)
         return cls(block, cable_length_m, rigging_length_m, g_mps2, omegas, shapes,
                    tuple(float(v) for v in gains), tuple(float(v) for v in loads),
-                   g_mps2 / omegas[0] ** 2)
+                   g_mps2 / omegas[0] ** 2, mass_ratio if rigging_length_m > 0.0 else 1.0)
 
     @property
     def rigged(self) -> bool:

@@ -38,6 +38,7 @@ the drive's acceleration and jerk limits can follow at the pendulum's frequency,
 drive's own limits do not turn the loop into a relay.  Units: m, s.
 """
 
+import math
 from typing import Dict, Tuple
 
 import numpy as np
@@ -48,7 +49,8 @@ from .pendulum import PendulumModel
 __all__ = ['TerminalRegulator', 'regulator_gains', 'WEIGHTS', 'MIN_LAG_S', 'FAST_MODE_WEIGHT']
 
 #: LQR weights (q_l, q_v, q_s, r): measured to damp every closed loop of the family to
-#: at least 0.5 with the slowest pole near half the pendulum frequency.
+#: at least 0.6 for drive lags to 0.3 s (0.4 at a 1 s lag on a 2 m cable), with the
+#: slowest pole near half the pendulum frequency (test/test_regulator.py).
 WEIGHTS = (2.0, 4.0, 4.0, 0.5)
 #: Shortest lag the design assumes, s: the sampling's own delay.
 MIN_LAG_S = 0.02
@@ -59,6 +61,11 @@ MIN_LAG_S = 0.02
 #: twice as high its commands followed the estimate's noise and swung the hook).
 FAST_MODE_WEIGHT = 4.0
 
+#: Spacing of the cable lengths the gains are solved for, in log(length): 1 %.  A
+#: Riccati solve costs a millisecond or more; hoisting through the regulation would
+#: need one every control step, and the gains change little over 1 % of length.
+LENGTH_GRID = 0.01
+
 _GAINS: Dict[Tuple, np.ndarray] = {}
 
 
@@ -66,13 +73,18 @@ def regulator_gains(model: PendulumModel, lag_s: float) -> np.ndarray:
     """
     Return the LQR gains k over (e, V, z) for a pendulum model and a drive lag (s).
 
-    The command is ``c = -k . (e, V, z)``.  Cached per model and lag (to 1 ms).
+    The command is ``c = -k . (e, V, z)``.  Solved for the nearest cable length of a
+    1 % grid (:data:`LENGTH_GRID`; the state z means the same at any length) and the
+    lag to 1 ms, and cached.
     """
     lag = max(round(lag_s, 3), MIN_LAG_S)
-    key = (model.cable_length_m, model.rigging_length_m, model.gains, lag)
+    grid = round(math.log(model.cable_length_m) / LENGTH_GRID)
+    key = (grid, model.rigging_length_m, model.mass_ratio, model.g_mps2, lag)
     gains = _GAINS.get(key)
     if gains is not None:
         return gains
+    model = PendulumModel.build(math.exp(grid * LENGTH_GRID), model.rigging_length_m,
+                                model.mass_ratio, model.g_mps2)
     block = model.block
     n = len(block.b_vector)
     omega = model.omegas[0]
