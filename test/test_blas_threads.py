@@ -29,7 +29,7 @@ import sys
 import pytest
 
 # Asks every OpenBLAS loaded into the process for its thread count.
-PROBE = '''
+PROBE = """
 import ctypes, json, sys
 import antisway_ros.core.rest_to_rest  # noqa: F401 (numpy and scipy behind the package)
 import scipy.linalg  # noqa: F401
@@ -44,7 +44,7 @@ for path in sorted({line.split()[-1] for line in open('/proc/self/maps')
             found[path.rsplit('/', 1)[-1]] = getter()
             break
 json.dump(found, sys.stdout)
-'''
+"""
 
 
 def _threads(env_value):

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import math
 from pathlib import Path
 import time
-from typing import Callable, Dict, List
+from typing import Callable, Dict, List, Sequence
 
 import numpy as np
 
@@ -41,6 +41,7 @@ from ..core.shapers import VelocityStep, ZVDShaper, ZVShaper
 from ..core.simulator import run_scenario
 
 __all__ = ['Method', 'METHODS', 'METHOD_KEYS', 'LAW_KEYS', 'RecordingController',
+           'replay_step_times',
            'TimedController', 'run_case', 'run_alternatives', 'plot_alternatives',
            'sway_at_rest', 'false_settled_samples']
 
@@ -146,6 +147,39 @@ class TimedController:
                 'plan_times_s': plans}
 
 
+def replay_step_times(events: Sequence[tuple], build, replays: int,
+                      clock=time.perf_counter_ns) -> tuple:
+    """
+    Replay a run's recorded law inputs into fresh laws, timing every ``step()``.
+
+    ``events`` are RecordingController events, ``build()`` returns a fresh law and
+    ``clock()`` a time in ns.  A law's inline planning (``planning_in_step_s``) is taken
+    out of its step (a step whose time is below it counts as 0).  Returns (times,
+    modes): an array of shape (replays, steps) in microseconds, and the mode after
+    each step.  The inputs are the same in every replay, and so is the law's work:
+    the smallest of a step's times is what it costs without the shared machine's
+    other jobs.
+    """
+    times, modes = [], []
+    for _ in range(replays):
+        law = build()
+        row, modes = [], []
+        for kind, t, payload in events:
+            if kind == 'target':
+                law.set_target(payload, t)
+                continue
+            start = clock()
+            out = law.step(payload, t)
+            elapsed = (clock() - start) * 1e-3
+            planning = getattr(law, 'planning_in_step_s', 0.0) * 1e6
+            row.append(max(0.0, elapsed - planning))
+            modes.append(out.mode.value)
+        if hasattr(law, 'close'):
+            law.close()
+        times.append(row)
+    return np.array(times, dtype=float).reshape(replays, -1), modes
+
+
 def false_settled_samples(series, position_tolerance_m: float,
                           sway_tolerance_m: float) -> int:
     """
@@ -183,15 +217,18 @@ def run_case(job) -> dict:
 
     ``job`` is (scenario dict, scenario name, method key, options); options may hold
     ``record`` (keep the law's inputs for the step-time replay), ``series`` (return
-    the time series for plots) and ``time_steps`` (time every step: ``step_times``,
-    see :class:`TimedController`).  Returns the metrics, the run's wall time, the
+    the time series for plots), ``time_steps`` (time every step: ``step_times``,
+    see :class:`TimedController`) and ``replays`` (with ``time_steps``: replay the
+    run's inputs that many times, :func:`replay_step_times`, into
+    ``step_times['best_of']``).  Returns the metrics, the run's wall time, the
     samples in which the controller reported ``settled`` wrongly, the peak sway
     amplitude after the target and the readings delivered per measurement.
     """
     data, name, key, options = job
     scenario = Scenario.from_dict(data, default_name=name)
     controller = method(key).build(scenario.controller)
-    recorder = RecordingController(controller) if options.get('record') else None
+    recorder = (RecordingController(controller)
+                if options.get('record') or options.get('replays') else None)
     timer = TimedController(recorder or controller) if options.get('time_steps') else None
     start = time.perf_counter()
     try:
@@ -216,7 +253,15 @@ def run_case(job) -> dict:
            'readings_delivered': dict(record.readings_delivered)}
     if timer is not None:
         out['step_times'] = timer.summary()
-    if recorder is not None:
+        replays = options.get('replays', 0)
+        if replays and recorder is not None:
+            # The run's own inputs again, CPU time per step, the least of the replays.
+            times, _ = replay_step_times(
+                recorder.events, lambda: method(key).build(scenario.controller), replays,
+                time.thread_time_ns)
+            out['step_times']['best_of'] = {'replays': replays, **percentile_summary(
+                np.min(times, axis=0))}
+    if recorder is not None and options.get('record'):
         out['events'] = recorder.events
     if options.get('series'):
         s = record.series

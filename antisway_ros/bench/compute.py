@@ -36,7 +36,7 @@ from typing import Dict, List, Sequence
 
 import numpy as np
 
-from .alternatives import method, RecordingController
+from .alternatives import method, RecordingController, replay_step_times
 from .common import finite_or_none, percentile_summary
 from ..core.plant import GantryPlant
 from ..core.scenario import Scenario
@@ -52,23 +52,16 @@ def time_law_steps(events: Sequence[tuple], scenario: Scenario, key: str,
     Replay a run's recorded law inputs into fresh laws; return the step-time statistics.
 
     ``events`` are RecordingController events; ``key`` is the method (its law
-    configuration).  Times in microseconds, pooled over ``replays`` replays, and per
-    mode the law was in after the step.
+    configuration).  Wall times in microseconds, pooled over ``replays`` replays, and
+    per mode the law was in after the step.
     """
-    per_step: List[float] = []
+    times, modes = replay_step_times(
+        events, lambda: method(key).build(scenario.controller), replays)
+    per_step = [float(v) for v in times.ravel()]
     per_mode: Dict[str, List[float]] = {}
-    perf = time.perf_counter_ns
-    for _ in range(replays):
-        law = method(key).build(scenario.controller)
-        for kind, t, payload in events:
-            if kind == 'target':
-                law.set_target(payload, t)
-                continue
-            start = perf()
-            out = law.step(payload, t)
-            elapsed = (perf() - start) * 1e-3
-            per_step.append(elapsed)
-            per_mode.setdefault(out.mode.value, []).append(elapsed)
+    for row in times:
+        for mode, elapsed in zip(modes, row):
+            per_mode.setdefault(mode, []).append(float(elapsed))
     return {
         'method': key, 'replays': replays, 'steps_per_replay': len(per_step) // max(replays, 1),
         'step_us': percentile_summary(per_step),

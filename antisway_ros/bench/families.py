@@ -242,13 +242,19 @@ def _not_above_zv(law: dict, zv: dict) -> bool:
     return not zv['settled'] or law['transfer_time_s'] <= zv['transfer_time_s']
 
 
+#: Replays of each law run's inputs for the step time's least-of-replays (per profile).
+_REPLAYS = {'full': 3, 'quick': 2}
+
+
 def run_families(base: dict, profile: str, pool) -> dict:
     """Run this law and the ZV shaper on every case of the profile; return the JSON section."""
     cases = family_cases(profile)
+    replays = _REPLAYS.get(profile, 1)
     jobs = []
     for case in cases:
         data = case_scenario(base, case)
-        jobs.append((data, data['name'], 'law_exact', {'time_steps': True}))
+        jobs.append((data, data['name'], 'law_exact',
+                     {'time_steps': True, 'replays': replays}))
         jobs.append((data, data['name'], 'zv', {}))
     raws = pool.run(run_case, jobs, cost=_cost)
     rows = []
@@ -264,6 +270,7 @@ def run_families(base: dict, profile: str, pool) -> dict:
                      'law': law, 'zv': zv, 'law_over_zv': ratio,
                      'law_not_above_zv': _not_above_zv(law, zv),
                      'step_cpu_us': steps['cpu_us'], 'step_wall_us': steps['wall_us'],
+                     'step_best_of_us': steps.get('best_of'),
                      'plans': len(steps['plan_times_s']),
                      'plan_time_max_s': (max(steps['plan_times_s'])
                                          if steps['plan_times_s'] else None)})
@@ -280,6 +287,8 @@ def _summary(rows: List[dict], cpu: Dict[str, List[float]], plan_times: List[flo
     ratios = [r['law_over_zv'] for r in rows if r['law_over_zv'] is not None]
     nominal = rows[0]['law']
     worst_case = max(rows, key=lambda r: r['step_cpu_us'].get('max', 0.0))
+    best_of = [r for r in rows if r.get('step_best_of_us')]
+    worst_best = max(best_of, key=lambda r: r['step_best_of_us']['max']) if best_of else None
     failures = []
     for r in rows:
         law = r['law']
@@ -313,6 +322,15 @@ def _summary(rows: List[dict], cpu: Dict[str, List[float]], plan_times: List[flo
                         'p99': max(cpu['p99']) if cpu['p99'] else None,
                         'max': max(cpu['max']) if cpu['max'] else None,
                         'max_case': f"{worst_case['family']}: {worst_case['label']}"},
+        # The same inputs replayed: each step's least CPU time, its worst over the cases.
+        'step_best_of_us': None if worst_best is None else {
+            'replays': worst_best['step_best_of_us']['replays'],
+            'median': float(np.median([r['step_best_of_us']['median'] for r in best_of])),
+            'p99': max(r['step_best_of_us']['p99'] for r in best_of),
+            'max': worst_best['step_best_of_us']['max'],
+            'max_case': f"{worst_best['family']}: {worst_best['label']}",
+            'cases_over_2ms': [f"{r['family']}: {r['label']}" for r in best_of
+                               if r['step_best_of_us']['max'] >= 2000.0]},
         'plan_time_s': percentile_summary(plan_times),
         'failures': failures,
     }

@@ -13,7 +13,7 @@
 # limitations under the License.
 """BENCHMARKS.md from the results: every number with how it was measured."""
 
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 import numpy as np
 
@@ -135,7 +135,8 @@ def _headline(results: dict) -> List[str]:
             f"{_f(f['max_law_over_zv'], '.3f')} × ZV's time; {len(f['failures'])} failing "
             f"case(s). Control step: median {_f(f['step_cpu_us']['median'], '.0f')} µs, worst "
             f"p99 {_f(f['step_cpu_us']['p99'], '.0f')} µs, max "
-            f"{_f(f['step_cpu_us']['max'], '.0f')} µs (CPU time, planning apart).", '']
+            f"{_f(f['step_cpu_us']['max'], '.0f')} µs (CPU time, planning apart)"
+            + _best_of_text(f.get('step_best_of_us')) + '.', '']
     lim = results.get('limits')
     if lim:
         s = lim['summary']
@@ -482,6 +483,22 @@ def _run_text(run: dict) -> str:
     return '**not settled**'
 
 
+def _best_of_text(best: Optional[dict], long: bool = False) -> str:
+    """Say the least-of-replays step time (families section), or nothing if not run."""
+    if not best:
+        return ''
+    text = (f"; each run's inputs replayed {best['replays']} times, a step's least CPU "
+            f"time: median {_f(best['median'], '.0f')} µs, worst p99 "
+            f"{_f(best['p99'], '.0f')} µs, worst {_f(best['max'], '.0f')} µs")
+    if long:
+        text += f" (in {best['max_case']})"
+        over = best['cases_over_2ms']
+        listed = ', '.join(over)
+        text += (f', {len(over)} case(s) with a step of 2 ms or more'
+                 + (f' ({listed})' if over else ''))
+    return text
+
+
 def _families(fam: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str]:
     s = fam['summary']
     nominal = s['nominal']
@@ -508,7 +525,11 @@ def _families(fam: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str
         'settle. Control step: CPU time of the thread per `step()` '
         '(`time.thread_time`, so time the shared machine gave to other jobs is not '
         "counted), minus the law's inline planning (`planning_in_step_s`); planning "
-        "reported apart from the law's `plan_times_s`.", '',
+        "reported apart from the law's `plan_times_s`. The thread's CPU time still "
+        "grows when the machine is busy (caches, a hypervisor's stolen time): each law "
+        "run's recorded inputs are replayed into fresh laws (the same work, step for "
+        "step) and each step's least time over the replays is reported as well — what "
+        "the step costs; the single run's max shows the machine's tail.", '',
         f"**Summary.** {s['cases']} cases. This law settles in **{s['law_settled']} of "
         f"{s['cases']}** (ZV: {s['zv_settled']}); it reports `settled` falsely in "
         f"**{s['law_false_settled_cases']}** case(s) (ZV: {s['zv_false_settled_cases']}). "
@@ -522,7 +543,8 @@ def _families(fam: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str
         + ('**met**' if nominal['meets_issue'] else '**not met**') + '. Control step over all '
         f"cases: median {_f(steps['median'], '.0f')} µs, worst p99 "
         f"{_f(steps['p99'], '.0f')} µs, max {_f(steps['max'], '.0f')} µs "
-        f"(in {steps['max_case']}); issue 8 asks < 2000 µs. Planning "
+        f"(in {steps['max_case']}){_best_of_text(s.get('step_best_of_us'), long=True)}; "
+        'issue 8 asks < 2000 µs. Planning '
         f"({plan['count']} plans): median {_f(plan.get('median'), '.2f')} s, max "
         f"{_f(plan.get('max'), '.2f')} s.", '']
     if s['failures']:
@@ -547,11 +569,13 @@ def _families(fam: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str
             str(zv['false_settled_samples']), law['final_mode'],
             f"{_f(step.get('median'), '.0f')} / {_f(step.get('p99'), '.0f')} / "
             f"{_f(step.get('max'), '.0f')}",
+            _f((r.get('step_best_of_us') or {}).get('max'), '.0f'),
             str(r['plans'])])
     lines += _table(['family', 'case', 'law time (s)', 'ZV time (s)', 'law / ZV',
                      'law sway at rest (mm)', 'law position error (mm)',
                      'law false settled', 'ZV false settled', 'law final mode',
-                     'law step µs (median / p99 / max)', 'plans'], rows)
+                     'law step µs (median / p99 / max)', 'worst step, least of replays (µs)',
+                     'plans'], rows)
     for name in plots.get('families', []):
         lines += [f'![{name}]({plot_dir}/{name})', '']
     return lines
