@@ -96,6 +96,42 @@ def test_the_braking_decision_does_not_search_every_sample(monkeypatch):
     assert sum(n == 19 for n in braking) >= 10
 
 
+def test_idle_samples_solve_ahead_what_a_targets_first_sample_needs(monkeypatch):
+    # A move's first sample solved the start's plan, the nominal braking and a whole
+    # move's travel at once: 4-6 ms on a slow S-curve drive.  Idle samples solve them
+    # ahead, one per sample, so the target's sample runs no more plans than the others.
+    from antisway_ros.core.planner import PhasePlane
+    runs, per_sample = [0], []
+    original = PhasePlane.run
+
+    def counted(self, *args, **kwargs):
+        runs[0] += 1
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(PhasePlane, 'run', counted)
+    drive = DriveModel(jerk_limit_mps3=10.0)
+    law = AntiSwayController(ControllerConfig(
+        rail_min_m=-100.0, rail_max_m=100.0, drive_jerk_limit_mps3=10.0))
+
+    class Counting:
+        def set_target(self, position_m, t):
+            law.set_target(position_m, t)
+
+        def step(self, measurements, t):
+            runs[0] = 0
+            out = law.step(measurements, t)
+            per_sample.append((t, runs[0]))
+            return out
+
+    plant = PlantConfig(cable_length_m=10.0, sensors=QUIET, drive=drive)
+    record = run_closed_loop(plant, Counting(), [(0.5, 20.0)], 3.0, 3, v_max_mps=1.0)
+    idle = [n for t, n in per_sample if t < 0.495]
+    first = next(n for t, n in per_sample if t >= 0.495)
+    assert sum(n > 0 for n in idle) >= 3       # the plans from rest, one per sample
+    assert first <= 20                          # was 60 (three solves in one sample)
+    assert record.series.mode[-1] in ('start', 'cruise')
+
+
 def run(target, *, start=0.0, v_max=1.0, cable=10.0, sensors=QUIET, targets=None,
         duration=30.0, drive=DriveModel(), **law):
     config = ControllerConfig(v_max_mps=v_max, rail_min_m=-100.0, rail_max_m=100.0,
