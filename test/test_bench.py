@@ -24,7 +24,8 @@ import math
 from pathlib import Path
 import re
 
-from antisway_ros.bench.alternatives import false_settled_samples, METHOD_KEYS, TimedController
+from antisway_ros.bench.alternatives import (false_settled_samples, METHOD_KEYS,
+                                            RecordingController, TimedController)
 from antisway_ros.bench.common import BenchSettings, DEFAULT_SCENARIO
 from antisway_ros.bench.families import family_cases, MIXED_RATES
 from antisway_ros.bench.limits import ISSUE_SOLVER_T_STAR, limit_cases
@@ -243,3 +244,15 @@ def test_timed_controller_takes_inline_planning_out_of_the_step():
     summary = timer.summary()
     assert timer.cpu_s == [0.0] and timer.wall_s == [0.0]
     assert summary['plan_times_s'] == [1.5]
+
+
+def test_timed_controller_over_a_recorder_still_takes_the_planning_out():
+    # The off-model runs time a recorder around the law (its inputs are replayed
+    # afterwards): the recorder hid the law's planning, and a run's max was its
+    # longest plan (5 s) instead of its longest step.
+    recorder = RecordingController(_PlansEverything())
+    timer = TimedController(recorder)
+    assert timer.step('sample', 0.0) == 'sample'
+    assert timer.cpu_s == [0.0] and timer.wall_s == [0.0]
+    assert timer.summary()['plan_times_s'] == [1.5]
+    assert recorder.events == [('step', 0.0, 'sample')]

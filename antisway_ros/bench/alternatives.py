@@ -105,6 +105,16 @@ class RecordingController:
         self.events.append(('step', t, measurements))
         return self.inner.step(measurements, t)
 
+    @property
+    def planning_in_step_s(self) -> float:
+        """Return the inner law's inline planning of its last step, s (0: none)."""
+        return getattr(self.inner, 'planning_in_step_s', 0.0)
+
+    @property
+    def plan_times_s(self) -> tuple:
+        """Return the inner law's plan times, s (none for a law that does not plan)."""
+        return tuple(getattr(self.inner, 'plan_times_s', ()))
+
 
 class TimedController:
     """
