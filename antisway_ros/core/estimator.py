@@ -166,6 +166,7 @@ class BlockObserver:
         self.rigging = rigging_length_m
         self.ratio = mass_ratio
         self._cache: Dict[Tuple[float, float], tuple] = {}
+        self.solves = 0  # Riccati solves so far (the estimator's costly job)
 
     def model(self, length: float) -> PendulumModel:
         """Return the pendulum model for a cable length, m (cached per mm)."""
@@ -207,6 +208,7 @@ class BlockObserver:
             q += 1e-12 * np.eye(len(f))
             r = np.array([[self.ANGLE_NOISE_RAD ** 2]])
             p = solve_discrete_are(f.T, c[:, None], q, r)
+            self.solves += 1
             gain = p @ c / float(c @ p @ c + r[0, 0])
             self._cache[key] = gain
         return gain
@@ -358,6 +360,7 @@ class Estimator:
         self._inputs: List[Tuple[float, float, float]] = []  # (t, L, L') per step
         self._position: Optional[Tuple[float, float]] = None  # (value, time)
         self._started = False
+        self._solved = False
         self._seen: Dict[str, float] = {}
 
     @property
@@ -369,8 +372,20 @@ class Estimator:
         """Record that the law commands ``command_mps`` from time t (s) on."""
         self.tracker.set_command(t, command_mps)
 
+    @property
+    def worked(self) -> bool:
+        """Return True if the last estimate did a costly job (a drive fit, a Riccati solve)."""
+        return self.tracker.worked or self._solved
+
     def estimate(self, readings: Dict[str, GatedReading], t: float) -> Estimate:
         """Fold in the new readings and return the state at time t (s)."""
+        solves = getattr(self.observer, 'solves', 0)
+        try:
+            return self._estimate(readings, t)
+        finally:
+            self._solved = getattr(self.observer, 'solves', 0) != solves
+
+    def _estimate(self, readings: Dict[str, GatedReading], t: float) -> Estimate:
         cable = readings['cable_length_m']
         angle = readings['sway_angle_rad']
         velocity = readings['trolley_velocity_mps']

@@ -572,7 +572,7 @@ class AntiSwayController:
         if move is None:
             if mode not in (Mode.IDLE, Mode.SETTLED):
                 self._machine.transition('stop', t)
-            elif not self._estimator.tracker.worked:
+            elif not self._estimator.worked:
                 # A sample with nothing to do solves ahead what a move's first sample
                 # would (one plan from rest per sample, see ThreePhase.prepare).
                 self._strategy.prepare(est)
@@ -776,8 +776,8 @@ class AntiSwayController:
         step = self._step_s() / tau0
         st = strategy.phase_state(move, plane, est, self._level, braking_length)
         move.extra['samples'] = move.extra.get('samples', 0) + 1   # the strategy's clock
-        if self._estimator.tracker.worked:
-            strategy.busy(move)  # the drive fit had this sample: the law's checks wait
+        if self._estimator.worked:
+            strategy.busy(move)  # the estimator's costly job had this sample: checks wait
         if mode is Mode.START:
             decision = strategy.decide_start(move, st, plane, step)
             if decision.landed:

@@ -63,6 +63,8 @@ _SCAN_POINTS = 24
 _GOLDEN_STEPS = 14
 #: RK4 step of the non-linear check of a plan, tau0.
 _NONLINEAR_STEP = 0.1
+#: Most RK4 steps of a check's settling tail (after the ramp generator has settled).
+_NONLINEAR_TAIL_STEPS = 8
 #: Most evaluations of one Newton solve of a two-switch plan.
 _NEWTON_EVALUATIONS = 40
 
@@ -225,16 +227,21 @@ class PhasePlane:
         y = [theta, k * (z.real - u0) / math.cos(theta), theta, k * (z.real - u0)]
         state = s.drive
         settle = self.settle_time(self.run(s, levels, durations, final))
-        for level, tau in list(zip(levels, durations)) + [(final, settle)]:
+        for level, tau in zip(levels, durations):
             state = self._integrate(y, state, level, tau)
+        # The settling tail's last piece is the lag's smooth decay: a few long steps
+        # (eight lags of a slow drive were 25 steps, a check's cost growing with them).
+        self._integrate(y, state, final, settle, tail_steps=_NONLINEAR_TAIL_STEPS)
         miss = complex((y[1] * math.cos(y[0]) - y[3]) / k, (y[2] - y[0]) / k)
         return miss * cmath.exp(1j * settle)
 
-    def _integrate(self, y, state, level: float, tau: float):
+    def _integrate(self, y, state, level: float, tau: float,
+                   tail_steps: Optional[int] = None):
         """
         Advance y = [theta, theta', linear theta, linear theta'] by RK4 over tau.
 
         Holding ``level`` from the drive ``state``; returns the drive's state after.
+        ``tail_steps``: at most that many steps after the ramp generator's last piece.
         """
         drive, k, lag = self.drive, self.sway_scale, self.drive.lag
         if tau <= 0.0:
@@ -256,6 +263,8 @@ class PhasePlane:
         y0, y1, y2, y3 = y
         for a, b in zip(knots, knots[1:]):
             n = max(1, math.ceil((b - a) / _NONLINEAR_STEP))
+            if tail_steps is not None and b == knots[-1]:
+                n = min(n, tail_steps)
             h = (b - a) / n
             half, sixth = 0.5 * h, h / 6.0
             for i in range(n):
