@@ -25,7 +25,7 @@ from pathlib import Path
 import re
 
 from antisway_ros.bench.alternatives import (false_settled_samples, METHOD_KEYS,
-                                            RecordingController, TimedController)
+                                             RecordingController, TimedController)
 from antisway_ros.bench.common import BenchSettings, DEFAULT_SCENARIO
 from antisway_ros.bench.families import family_cases, MIXED_RATES
 from antisway_ros.bench.limits import ISSUE_SOLVER_T_STAR, limit_cases
