@@ -107,3 +107,71 @@ def test_best_final_switch_finds_the_instant_on_the_last_arc():
     when, residual = ideal.best_final_switch(s, 0.0)
     assert when == pytest.approx(math.pi / 2, abs=1e-6)
     assert residual == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize('drive', [Drive(3.0, math.inf, 0.05), Drive(1.5, math.inf, 1.0),
+                                   Drive(3.0, 2.0, 0.3), Drive(2.0, math.inf, 0.5)])
+def test_the_nonlinear_check_matches_an_independent_integration(drive):
+    # nonlinear_miss integrates the full and the linear pendulum by RK4 (its settling
+    # tail in longer steps); here scipy integrates both to 1e-11, the trolley's
+    # acceleration from the drive's closed form, and the miss is formed the same way.
+    k = 0.15  # sway scale: 0.15 rad per unit of phi (2 m/s on a 10 m cable)
+    plane = PhasePlane(drive, 1.0, k)
+    s = plane.switch(plane.state(1.0, 0.0, (1.0, 0.0, 1.0), 1.0), -1.0)
+    plan = plane.two_switch_plan(s, 1.0, 0.0)
+    assert plan is not None
+    miss = plane.nonlinear_miss(s, (-1.0, 1.0), plan, 0.0)
+
+    segments = [(-1.0, plan[0]), (1.0, plan[1])]
+    settle = plane.settle_time(plane.run(s, (-1.0, 1.0), plan, 0.0))
+    segments.append((0.0, settle))
+    z = s.zc + drive.response(s.drive, s.level) + s.drive[2]
+    theta = -k * z.imag
+    y = [theta, k * (z.real - s.drive[2]) / math.cos(theta), theta, k * (z.real - s.drive[2])]
+    state = s.drive
+    for level, tau in segments:
+        def accel(t, state=state, level=level):
+            r, rate, vel = drive.advance(state, level, t)
+            return rate if drive.lag == 0.0 else (r - vel) / drive.lag
+
+        def rhs(t, v):
+            a = accel(t)
+            return [v[1], -k * a * math.cos(v[0]) - math.sin(v[0]), v[3], -k * a - v[2]]
+
+        # Split at the ramp generator's corners, where the acceleration has kinks.
+        corners, t0 = [0.0], 0.0
+        for piece, *_ in drive.pieces(state[0], state[1], level)[:-1]:
+            t0 += piece
+            if t0 < tau:
+                corners.append(t0)
+        corners.append(tau)
+        for a, b in zip(corners, corners[1:]):
+            if b > a:
+                y = solve_ivp(rhs, (a, b), y, rtol=1e-11, atol=1e-12).y[:, -1]
+        state = drive.advance(state, level, tau)
+    expected = complex((y[1] * math.cos(y[0]) - y[3]) / k, (y[2] - y[0]) / k) * \
+        complex(math.cos(settle), math.sin(settle))
+    assert abs(miss) > 1e-4  # a miss worth correcting at this sway
+    assert abs(miss - expected) < 2e-3 * abs(miss)
+
+
+def test_the_nonlinear_check_of_a_slow_drive_does_not_step_through_its_whole_tail(
+        monkeypatch):
+    # Eight lags of a 1 s lag are 8 tau0 here: 80 RK4 steps of 0.1 tau0, three drive
+    # evaluations each, made the check's cost grow with the drive's settling time.
+    drive = Drive(1.5, math.inf, 1.0)
+    plane = PhasePlane(drive, 1.0, 0.15)
+    s = plane.switch(plane.state(1.0, 0.0, (1.0, 0.0, 1.0), 1.0), -1.0)
+    plan = plane.two_switch_plan(s, 1.0, 0.0)
+    calls = [0]
+    original = Drive.advance
+
+    def counted(self, *args):
+        calls[0] += 1
+        return original(self, *args)
+
+    monkeypatch.setattr(Drive, 'advance', counted)
+    plane.nonlinear_miss(s, (-1.0, 1.0), plan, 0.0)
+    # Three evaluations per step: the arcs' 0.1 tau0 steps and the tail's 0.35 tau0.
+    assert calls[0] <= 3 * (sum(plan) / 0.1 + 8.0 / 0.35 + 12)
+    assert calls[0] < 0.6 * 3 * (sum(plan) + 8.0) / 0.1

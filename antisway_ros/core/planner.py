@@ -54,7 +54,7 @@ from typing import NamedTuple, Optional, Sequence, Tuple
 
 from .drive import Drive, DriveState
 
-__all__ = ['PhasePlane', 'PhaseState', 'clockwise_angle']
+__all__ = ['PhasePlane', 'PhaseState', 'clockwise_angle', 'finish']
 
 TWO_PI = 2.0 * math.pi
 #: Samples of the residual while the drive still settles (the search for a last switch).
@@ -63,10 +63,21 @@ _SCAN_POINTS = 24
 _GOLDEN_STEPS = 14
 #: RK4 step of the non-linear check of a plan, tau0.
 _NONLINEAR_STEP = 0.1
-#: Most RK4 steps of a check's settling tail (after the ramp generator has settled).
+#: RK4 steps of a held piece after the ramp generator has settled: at most 8, or
+#: steps of up to 0.35 tau0 where a longer piece needs more (a 1 s lag's tail).
 _NONLINEAR_TAIL_STEPS = 8
+_NONLINEAR_TAIL_STEP = 0.35
 #: Most evaluations of one Newton solve of a two-switch plan.
 _NEWTON_EVALUATIONS = 40
+
+
+def finish(stages):
+    """Run a staged computation (a generator, see two_switch_stages) to its value."""
+    while True:
+        try:
+            next(stages)
+        except StopIteration as done:
+            return done.value
 
 
 def clockwise_angle(point: complex, to: complex, centre: complex) -> float:
@@ -227,21 +238,20 @@ class PhasePlane:
         y = [theta, k * (z.real - u0) / math.cos(theta), theta, k * (z.real - u0)]
         state = s.drive
         settle = self.settle_time(self.run(s, levels, durations, final))
-        for level, tau in zip(levels, durations):
+        for level, tau in list(zip(levels, durations)) + [(final, settle)]:
             state = self._integrate(y, state, level, tau)
-        # The settling tail's last piece is the lag's smooth decay: a few long steps
-        # (eight lags of a slow drive were 25 steps, a check's cost growing with them).
-        self._integrate(y, state, final, settle, tail_steps=_NONLINEAR_TAIL_STEPS)
         miss = complex((y[1] * math.cos(y[0]) - y[3]) / k, (y[2] - y[0]) / k)
         return miss * cmath.exp(1j * settle)
 
-    def _integrate(self, y, state, level: float, tau: float,
-                   tail_steps: Optional[int] = None):
+    def _integrate(self, y, state, level: float, tau: float):
         """
         Advance y = [theta, theta', linear theta, linear theta'] by RK4 over tau.
 
         Holding ``level`` from the drive ``state``; returns the drive's state after.
-        ``tail_steps``: at most that many steps after the ramp generator's last piece.
+        After the ramp generator's last piece the acceleration is the lag's smooth
+        decay: there the steps are longer (:data:`_NONLINEAR_TAIL_STEPS`), or a long
+        arc or a slow drive's eight lags (25-90 steps) would make the check's cost grow
+        with them.
         """
         drive, k, lag = self.drive, self.sway_scale, self.drive.lag
         if tau <= 0.0:
@@ -263,8 +273,8 @@ class PhasePlane:
         y0, y1, y2, y3 = y
         for a, b in zip(knots, knots[1:]):
             n = max(1, math.ceil((b - a) / _NONLINEAR_STEP))
-            if tail_steps is not None and b == knots[-1]:
-                n = min(n, tail_steps)
+            if b == knots[-1]:
+                n = min(n, max(_NONLINEAR_TAIL_STEPS, math.ceil((b - a) / _NONLINEAR_TAIL_STEP)))
             h = (b - a) / n
             half, sixth = 0.5 * h, h / 6.0
             for i in range(n):
@@ -305,6 +315,18 @@ class PhasePlane:
         when Newton finds no such plan from ``guess``, the settled-drive geometry or the
         best point of a coarse grid.
         """
+        return finish(self.two_switch_stages(s, second, final, guess, max_first, target))
+
+    def two_switch_stages(self, s: PhaseState, second: float, final: float,
+                          guess: Optional[Tuple[float, float]] = None,
+                          max_first: float = TWO_PI, target: complex = 0j):
+        """
+        Solve :meth:`two_switch_plan` in stages: a generator that returns the plan.
+
+        It yields between its costly parts (each Newton solve, the grid), so that a
+        caller with time to spare in several samples can spread one solve over them
+        (:func:`finish` runs it at once).
+        """
         tried = []
         for seed in (guess, self._settled_guess(s, second, final, target)):
             if seed is not None:
@@ -312,9 +334,11 @@ class PhasePlane:
                 plan = self._newton(s, second, final, seed, max_first, target)
                 if plan is not None:
                     return plan
+                yield
         seed = self._grid_guess(s, second, final, max_first, target)
         if any(abs(seed[0] - t[0]) + abs(seed[1] - t[1]) < 1e-6 for t in tried):
             return None
+        yield
         return self._newton(s, second, final, seed, max_first, target)
 
     def _newton(self, s: PhaseState, second: float, final: float, seed: Tuple[float, float],

@@ -40,7 +40,7 @@ from typing import Optional, Tuple
 from .config import ControllerConfig
 from .drive import Drive
 from .estimator import Estimate
-from .planner import PhasePlane, PhaseState
+from .planner import finish, PhasePlane, PhaseState
 from .switch_lines import SwitchLine
 
 __all__ = ['Move', 'Decision', 'ThreePhase', 'SHORT_MOVE_CRUISE', 'nominal_braking_travel']
@@ -120,8 +120,13 @@ def nominal_braking_travel(plane: PhasePlane) -> float:
 
     With an ideal drive this is THEORY.md's acos(1/4) - acos(7/8) = 0.8128.
     """
+    return finish(_nominal_braking_stages(plane))
+
+
+def _nominal_braking_stages(plane: PhasePlane):
+    """Compute :func:`nominal_braking_travel` in stages (see PhasePlane.two_switch_stages)."""
     cruise = plane.state(1.0, 0.0, (1.0, 0.0, 1.0), 1.0)
-    plan = plane.two_switch_plan(plane.switch(cruise, -1.0), 1.0, 0.0)
+    plan = yield from plane.two_switch_stages(plane.switch(cruise, -1.0), 1.0, 0.0)
     if plan is None:
         return math.acos(0.25) - math.acos(0.875)
     return plane.travel(cruise, (-1.0, 1.0), plan, 0.0)
@@ -133,10 +138,13 @@ class ThreePhase:
     def __init__(self, config: ControllerConfig):
         self.config = config
         self._memo: dict = {}
+        self._preparing: Optional[tuple] = None  # (memo key, its stages) under way
 
     def _from_rest(self, kind: str, plane: PhasePlane, compute):
         """
-        Return ``compute(plane)`` for a quantity of moves from a settled drive, memoised.
+        Return the value of ``compute(plane)``, a quantity of moves from a settled drive.
+
+        ``compute`` returns the quantity's stages (a generator, run to its value here).
 
         Such a quantity (the start's plan from rest, a whole move's travel, braking from
         cruise without sway) depends on the drive in phase units only, and a move's start
@@ -146,11 +154,18 @@ class ThreePhase:
         """
         key = self._key(kind, plane)
         if key not in self._memo:
-            if len(self._memo) >= _MEMO_SIZE:
-                self._memo.clear()
-            drive = Drive(*(_on_grid(v) for v in key[1:]))
-            self._memo[key] = compute(PhasePlane(drive, plane.tau0_s, plane.sway_scale))
+            self._remember(key, finish(compute(self._grid_plane(key, plane))))
         return self._memo[key]
+
+    @staticmethod
+    def _grid_plane(key: tuple, plane: PhasePlane) -> PhasePlane:
+        """Return the plane of a memo key's drive (the grid point's)."""
+        return PhasePlane(Drive(*key[1:]), plane.tau0_s, plane.sway_scale)
+
+    def _remember(self, key: tuple, value) -> None:
+        if len(self._memo) >= _MEMO_SIZE:
+            self._memo.clear()
+        self._memo[key] = value
 
     @staticmethod
     def _key(kind: str, plane: PhasePlane) -> tuple:
@@ -163,23 +178,36 @@ class ThreePhase:
 
         For a sample with nothing else to do (no move): a move's first sample asks for
         the start's plan, the nominal braking and a whole move's travel, which on a slow
-        S-curve drive cost milliseconds together.  One of them per sample, for the
-        drive and cable length as they are, so that a target finds them solved.
+        S-curve drive cost milliseconds together.  One stage of one of them per sample
+        (a Newton solve or a grid search at most), for the drive and cable length as
+        they are, so that a target finds them solved.
         """
-        _, plane = self.units(est, self.config.v_max_mps)
-        for kind, solve in (('start', self.start_plan),
-                            ('braking', self.nominal_braking_travel),
-                            ('move', self._full_move_travel)):
-            if self._key(kind, plane) not in self._memo:
-                solve(plane)
+        if self._preparing is None:
+            _, plane = self.units(est, self.config.v_max_mps)
+            for kind, stages in (('start', self._start_stages),
+                                 ('braking', _nominal_braking_stages),
+                                 ('move', self._full_move_stages)):
+                key = self._key(kind, plane)
+                if key not in self._memo:
+                    self._preparing = (key, stages(self._grid_plane(key, plane)))
+                    break
+            else:
                 return
+        key, stages = self._preparing
+        try:
+            next(stages)
+        except StopIteration as done:
+            self._preparing = None
+            self._remember(key, done.value)
 
     def start_plan(self, plane: PhasePlane) -> Optional[Tuple[float, float]]:
         """Return the start's two-switch plan (tau0) from rest with a settled drive."""
-        def compute(plane):
-            rest = plane.state(0.0, 0.0, (0.0, 0.0, 0.0), 1.0)
-            return plane.two_switch_plan(rest, -1.0, 1.0)
-        return self._from_rest('start', plane, compute)
+        return self._from_rest('start', plane, self._start_stages)
+
+    @staticmethod
+    def _start_stages(plane: PhasePlane):
+        rest = plane.state(0.0, 0.0, (0.0, 0.0, 0.0), 1.0)
+        return (yield from plane.two_switch_stages(rest, -1.0, 1.0))
 
     # -- units and state ---------------------------------------------------------------
     def units(self, est: Estimate, level_mps: float,
@@ -226,20 +254,21 @@ class ThreePhase:
 
     def _full_move_travel(self, plane: PhasePlane) -> float:
         """Travel (v_level tau0) of start from rest + SHORT_MOVE_CRUISE + braking."""
-        def compute(plane):
-            rest = plane.state(0.0, 0.0, (0.0, 0.0, 0.0), 0.0)
-            up = plane.switch(rest, 1.0)
-            plan = self.start_plan(plane) or (math.acos(0.25), math.acos(0.875))
-            cruise = plane.hold(plane.run(up, (1.0, -1.0), plan, 1.0), SHORT_MOVE_CRUISE)
-            bplan = (plane.two_switch_plan(plane.switch(cruise, -1.0), 1.0, 0.0)
-                     or (math.acos(0.875), math.acos(0.25)))
-            return plane.travel(rest, (1.0, -1.0, 1.0, -1.0, 1.0),
-                                (plan[0], plan[1], SHORT_MOVE_CRUISE, bplan[0], bplan[1]), 0.0)
-        return self._from_rest('move', plane, compute)
+        return self._from_rest('move', plane, self._full_move_stages)
+
+    def _full_move_stages(self, plane: PhasePlane):
+        rest = plane.state(0.0, 0.0, (0.0, 0.0, 0.0), 0.0)
+        up = plane.switch(rest, 1.0)
+        plan = self.start_plan(plane) or (math.acos(0.25), math.acos(0.875))
+        cruise = plane.hold(plane.run(up, (1.0, -1.0), plan, 1.0), SHORT_MOVE_CRUISE)
+        bplan = ((yield from plane.two_switch_stages(plane.switch(cruise, -1.0), 1.0, 0.0))
+                 or (math.acos(0.875), math.acos(0.25)))
+        return plane.travel(rest, (1.0, -1.0, 1.0, -1.0, 1.0),
+                            (plan[0], plan[1], SHORT_MOVE_CRUISE, bplan[0], bplan[1]), 0.0)
 
     def nominal_braking_travel(self, plane: PhasePlane) -> float:
         """Return :func:`nominal_braking_travel` of the plane, memoised per drive."""
-        return self._from_rest('braking', plane, nominal_braking_travel)
+        return self._from_rest('braking', plane, _nominal_braking_stages)
 
     def expected_phase_s(self, est: Estimate, level_mps: float) -> float:
         """Return how long a start (or a braking) from a settled drive should take, s."""
