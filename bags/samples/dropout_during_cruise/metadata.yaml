@@ -9,11 +9,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 20600000000
-    message_count: 14517
+    message_count: 14515
     path: dropout_during_cruise.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 14517
+  message_count: 14515
   relative_file_paths:
   - dropout_during_cruise.mcap
   ros_distro: rosbags
@@ -113,7 +113,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2013
+  - message_count: 2012
     topic_metadata:
       name: /gantry/velocity_command
       offered_qos_profiles:
@@ -159,7 +159,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2013
+  - message_count: 2012
     topic_metadata:
       name: /antisway/state
       offered_qos_profiles:
