@@ -61,8 +61,7 @@ def test_move_with_hoisting_from_10_to_4_m_meets_the_bounds():
 
 def test_the_braking_decision_does_not_search_every_sample(monkeypatch):
     # Every braking sample used to scan for a last switch (41 residual evaluations) that
-    # on the first braking arc never lands: searched again only every few samples now,
-    # and a moment that landed a sample ago is refined without the scan.
+    # on the first braking arc never lands: searched again only every few samples now.
     from antisway_ros.core.planner import PhasePlane
     evaluations, per_sample = [0], []
     original = PhasePlane.residual_after
@@ -89,11 +88,11 @@ def test_the_braking_decision_does_not_search_every_sample(monkeypatch):
     assert record.metrics.settled and record.metrics.transfer_time_s <= 22.6
     braking = [n for mode, n in per_sample if mode == 'Mode.BRAKING']
     assert len(braking) > 100
-    # A full search is 25 scan points and 16 golden-section steps, a refinement 3 + 16.
-    # Searching every sample made 61 full searches of this braking; one in four, 18.
+    # A full search is 25 scan points and 16 golden-section steps.  Searching every
+    # sample made 86 full searches of this braking (its first arc's 61 among them);
+    # one in four on the first arc, 51.
     assert max(braking) <= 41
-    assert sum(n == 41 for n in braking) <= 25
-    assert sum(n == 19 for n in braking) >= 10
+    assert sum(n == 41 for n in braking) <= 60
 
 
 def test_idle_samples_solve_ahead_what_a_targets_first_sample_needs(monkeypatch):

@@ -113,6 +113,17 @@ def test_a_hook_and_load_double_pendulum_settles_when_told():
     assert_settled_and_honest(record, 8.0)
 
 
+def test_a_drive_lagging_one_second_settles():
+    # Issue 8's longest lag, told.  A last-switch search that refined the moment it had
+    # found a sample ago (a step-time saving) chased it while the drive fit moved it on,
+    # never switched, and left the load 3 m short in the braking's relay.
+    s = scenario({'drive': {**DRIVE, 'lag_s': 1.0}}, {'drive_lag_s': 1.0}, 3.0, 16.0)
+    record = run_scenario(s)
+    assert_settled_and_honest(record, 3.0)
+    # Independent floor: the move at Vmax plus the lag's own delay, 3 s + 1 s.
+    assert record.metrics.transfer_time_s >= 4.0
+
+
 def test_a_very_slow_drive_settles():
     # 0.1 m/s^2: 10 s from rest to 1 m/s, so a 2 m move never reaches Vmax.
     s = scenario({'drive': {**DRIVE, 'accel_limit_mps2': 0.1}}, {}, 2.0, 20.0)

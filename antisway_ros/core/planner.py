@@ -425,8 +425,8 @@ class PhasePlane:
         return best[1], best[2]
 
     def best_final_switch(self, s: PhaseState, final: float, accept: float = math.inf,
-                          target: complex = 0j, horizon: float = math.inf,
-                          near: Optional[float] = None) -> Tuple[float, float]:
+                          target: complex = 0j,
+                          horizon: float = math.inf) -> Tuple[float, float]:
         """
         Return (time, residual magnitude) of the best moment for the last switch.
 
@@ -439,11 +439,8 @@ class PhasePlane:
         early minima that do not land: taking the first one below a loose bound would
         stop it with much of the sway left.)  No moment beyond ``horizon`` is returned:
         an arc that would have to run longer to land switches at its horizon's best.
-
-        ``near`` (tau0 from now) is where the previous sample found a landing moment,
-        moved on by one sample: if the residual still has a landing minimum within one
-        scan interval of it, that minimum is refined without the scan (the scan would
-        find the same one: the earlier minima did not land a sample ago).
+        (Refining a moment found a sample ago without the scan was tried: on a drive
+        whose fit moves the minimum on, the refinement chased it and never switched.)
         """
         t_settle = self.settle_time(s)
         if horizon < t_settle:
@@ -462,11 +459,6 @@ class PhasePlane:
         if t_settle <= 1e-3:
             return after
         n = _SCAN_POINTS
-        h = t_settle / n
-        if near is not None and h <= near <= t_settle - h:
-            bracket = (resid(near - h), resid(near), resid(near + h))
-            if bracket[1] <= min(bracket[0], bracket[2]) and bracket[1] <= accept:
-                return self._golden(resid, near - h, near + h)
         grid = [t_settle * k / n for k in range(n + 1)]
         values = [resid(tau) for tau in grid]
         minima = [k for k in range(n) if values[k] <= values[k + 1]

@@ -291,7 +291,7 @@ class ThreePhase:
 
     @staticmethod
     def _target(move: Move, final: float, plane: PhasePlane, st: PhaseState,
-                levels: Tuple[float, ...], plan, busy: bool = False) -> complex:
+                levels: Tuple[float, ...], plan) -> complex:
         """
         Return the equivalent state a phase ending at ``final`` aims at (phase units).
 
@@ -299,15 +299,16 @@ class ThreePhase:
         (:meth:`~antisway_ros.core.planner.PhasePlane.nonlinear_miss`), checked again
         every :data:`NONLINEAR_EVERY` samples: the miss changes slowly with the plan.
         A sample does one costly job at most (a bound on the step's cost): a check that
-        falls in a sample that had one already (the other kind's check, or a full
-        search for the last switch: ``busy``, or :meth:`busy`) waits a sample, unless
-        it is the kind's first.
+        falls in a sample that had one already (:meth:`busy`: the other kind's check, a
+        full search for the last switch, the estimator's work) waits a sample, unless
+        it is the kind's first.  (The last switch's own check may share the sample of
+        its search: a search runs in every sample near the end of a phase.)
         """
         key = ('target', final, len(levels))  # one per kind of plan: each misses its own way
         target, age = move.extra.get(key, (0j, math.inf))
         sample = move.extra.get('samples', 0)   # counted once per sample by the law
-        due = age >= NONLINEAR_EVERY and (math.isinf(age) or not (
-            busy or move.extra.get('busy_at') == sample))
+        due = age >= NONLINEAR_EVERY and (math.isinf(age)
+                                          or move.extra.get('busy_at') != sample)
         if plan is not None and due and plane.sway_scale > 0.0:
             target, age = -plane.nonlinear_miss(st, levels[:len(plan)], plan, final), 0
             ThreePhase.busy(move)
@@ -418,19 +419,13 @@ class ThreePhase:
             arc[1] - far[1] < FAR_RESCAN
             or move.extra.get('busy_at') == move.extra.get('samples', 0))
         if c != final and not far:
-            # A moment that landed a sample ago on this arc seeds the search (one
-            # refinement instead of a scan: it bounds the braking step's cost).
-            seed = move.extra.get('landing')
-            near = (seed[2] - step if seed is not None and seed[:2] == (c, arc[1] - 1)
-                    else None)
-            # (The plan is the last arc: its check uses the previous sample's time.)
+            # (The plan is the last arc: its check uses the previous sample's time.  The
+            # search is this sample's costly job: the other plan's check waits.)
             target = self._target(move, final, plane, st, (c,),
-                                  move.extra.get('last_when'), busy=near is None)
-            if near is None:
-                self.busy(move)
+                                  move.extra.get('last_when'))
+            self.busy(move)
             when, residual = plane.best_final_switch(st, final, LANDING_RADIUS, target,
-                                                     horizon, near)
-            move.extra['landing'] = (c, arc[1], when) if residual <= LANDING_RADIUS else None
+                                                     horizon)
             move.extra['far'] = (c, arc[1]) if residual > FAR_FACTOR * accept else None
             if residual <= accept:
                 last = (when, residual)
