@@ -5,15 +5,15 @@ rosbag2_bagfile_information:
     antisway_ros.namespace: /
     antisway_ros.scenario: nominal_20m
   duration:
-    nanoseconds: 25110000000
+    nanoseconds: 25100000000
   files:
   - duration:
-      nanoseconds: 25110000000
-    message_count: 17867
+      nanoseconds: 25100000000
+    message_count: 17860
     path: nominal_20m.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 17867
+  message_count: 17860
   relative_file_paths:
   - nominal_20m.mcap
   ros_distro: rosbags
@@ -21,7 +21,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 2512
+  - message_count: 2511
     topic_metadata:
       name: /gantry/sway_angle
       offered_qos_profiles:
@@ -44,7 +44,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2512
+  - message_count: 2511
     topic_metadata:
       name: /gantry/trolley_velocity
       offered_qos_profiles:
@@ -67,7 +67,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2512
+  - message_count: 2511
     topic_metadata:
       name: /gantry/trolley_position
       offered_qos_profiles:
@@ -90,7 +90,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2512
+  - message_count: 2511
     topic_metadata:
       name: /gantry/cable_length
       offered_qos_profiles:
@@ -113,7 +113,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2512
+  - message_count: 2511
     topic_metadata:
       name: /gantry/velocity_command
       offered_qos_profiles:
@@ -159,7 +159,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2512
+  - message_count: 2511
     topic_metadata:
       name: /antisway/state
       offered_qos_profiles:
@@ -228,7 +228,7 @@ rosbag2_bagfile_information:
       type: diagnostic_msgs/msg/DiagnosticArray
       type_description_hash: 
         RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-  - message_count: 2512
+  - message_count: 2511
     topic_metadata:
       name: /gantry/true_state
       offered_qos_profiles:
