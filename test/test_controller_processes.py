@@ -43,9 +43,10 @@ REST = (0.0, 0.0, 0.0, 10.0)     # sway rad, velocity m/s, position m, cable m
 SAFETY_NET_S = 60.0              # a hung run, not a timing check
 EXIT_TIMEOUT_S = 30.0
 # Real time on a shared machine: a publisher process can stall for a good part of a
-# second (CI saw a sensor-timeout fault latch before the target came).  These tests are
-# about exits, so the staleness limit is far above any stall.
-CONTROLLER_ARGS = ['-p', 'autostart:=true', '-p', 'measurement_timeout_s:=2.0']
+# second, and a CI machine at half this one's speed saw a 0.2 s staleness fault latch
+# before the target came.  These tests are about exits, so the staleness limit is the
+# largest the parameter allows, far above any stall.
+CONTROLLER_ARGS = ['-p', 'autostart:=true', '-p', 'measurement_timeout_s:=10.0']
 
 
 class Observer(Node):
