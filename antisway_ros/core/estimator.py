@@ -192,9 +192,9 @@ class BlockObserver:
         """
         Return the steady-state Kalman gain, per 1 % of cable length and per step.
 
-        The model is exact per mm (above); the gain, a Riccati solution costing a couple
-        of milliseconds, changes little with the length: solved on a 1 % grid, it is
-        not solved again in every step of a hoist.
+        The model is exact per mm (above); the gain, a Riccati solution, changes little
+        with the length: solved on a 1 % grid, it is not solved again in every step of
+        a hoist.
         """
         grid = round(math.log(length) / _GAIN_GRID)
         key = ('gain', grid, dt)
@@ -206,10 +206,10 @@ class BlockObserver:
             c[0] = 1.0
             q = (self.ACCEL_NOISE_MPS2 ** 2 * dt) * np.outer(block.b_vector, block.b_vector)
             q += 1e-12 * np.eye(len(f))
-            r = np.array([[self.ANGLE_NOISE_RAD ** 2]])
-            p = solve_discrete_are(f.T, c[:, None], q, r)
+            r = self.ANGLE_NOISE_RAD ** 2
+            p = filter_riccati(f, c, q, r)
             self.solves += 1
-            gain = p @ c / float(c @ p @ c + r[0, 0])
+            gain = p @ c / float(c @ p @ c + r)
             self._cache[key] = gain
         return gain
 
@@ -241,6 +241,34 @@ class BlockObserver:
 
 #: Step of the rigged observer's gain schedule, in log of the cable length (1 %).
 _GAIN_GRID = 0.01
+
+
+def filter_riccati(f: np.ndarray, c: np.ndarray, q: np.ndarray, r: float) -> np.ndarray:
+    """
+    Return the stabilising solution P of the filter Riccati equation of one step.
+
+    ``P = F P F' - F P c (c' P c + r)^-1 c' P F' + Q`` for the step matrix ``f`` (n x n),
+    the output row ``c`` (n), the process noise ``q`` (n x n) and the reading's noise
+    variance ``r``: the prediction covariance of the steady-state Kalman filter.  From
+    the stable invariant subspace of the symplectic pencil's matrix (F is a matrix
+    exponential, so invertible): for the hook and load's four states that is one 8 x 8
+    eigenproblem, a tenth of a millisecond, where scipy's general QZ solver takes six
+    tenths in a control step that also builds the models.  Should the split into n
+    stable and n unstable eigenvalues fail (a mode neither excited nor seen, which the
+    rigged pendulum's model never has), scipy's solver answers.
+    """
+    n = len(f)
+    a_inv_t = np.linalg.inv(f)          # (F')^-T = F^-1
+    g = np.outer(c, c) / r
+    z = np.block([[f.T + g @ a_inv_t @ q, -g @ a_inv_t], [-a_inv_t @ q, a_inv_t]])
+    values, vectors = np.linalg.eig(z)
+    stable = np.abs(values) < 1.0
+    if np.count_nonzero(stable) == n:
+        basis = vectors[:, stable]
+        p = np.linalg.solve(basis[:n].T, basis[n:].T).T.real
+        if np.all(np.isfinite(p)):
+            return 0.5 * (p + p.T)
+    return solve_discrete_are(f.T, c[:, None], q, np.array([[r]]))
 
 
 class CableLengthFilter:
