@@ -42,7 +42,11 @@ a reversal) differs from the committed one's both significantly (standard deviat
 the estimate) and by a fraction of the level: :data:`COMMIT_STRICT` while a manoeuvre
 runs — a data sheet that is badly wrong is corrected within its first transition, the
 estimate's noise never moves a plan — and :data:`COMMIT_RELAXED` between manoeuvres
-(the cruise, at rest), where a better model costs nothing.  Units: m, s.
+(the cruise, at rest), where a better model costs nothing.  Renewing it re-runs the
+new drive on the commands kept (:data:`_HISTORY_S`); a command that changes every
+sample (the regulator) makes that hundreds of segments, so a step re-runs at most
+:data:`_REBUILD_PER_STEP` of them and the renewed drive is taken up in the step that
+finishes.  Units: m, s.
 """
 
 from dataclasses import dataclass
@@ -86,6 +90,8 @@ _HIGH = np.array([1.0 / 0.02, 2.0, 5.0])
 _STEP = 0.02
 #: History kept for looking back (latency), s.
 _HISTORY_S = 3.0
+#: Kept commands re-run on a renewed drive per control step (about 5 us each).
+_REBUILD_PER_STEP = 60
 #: Smoothing of the measured-minus-modelled speed (per reading).
 _INNOVATION_GAIN = 0.5
 #: (Fraction of the velocity level, standard deviations) by which the pendulum response
@@ -229,6 +235,8 @@ class DriveTracker:
         """Take the drive as settled at ``velocity`` (m/s) at time t (s); keep what was learned."""
         self._segments: List[Tuple[float, DriveState, float]] = [
             (t, (velocity, 0.0, velocity), velocity)]
+        # A renewal under way: (drive, segments re-run, the kept segment re-run last).
+        self._renewal: Optional[Tuple[Drive, list, tuple]] = None
         self._innovation = 0.0
         self._window = None
 
@@ -259,8 +267,12 @@ class DriveTracker:
         Moved: the pendulum response to steps of 1 and 2 levels at ``omega_radps``
         differs from the committed drive's by more than a fraction of ``level_mps`` and a
         number of standard deviations of the estimate (COMMIT_STRICT, or COMMIT_RELAXED
-        with ``strict`` false).
+        with ``strict`` false).  A renewal whose re-run of the kept commands is longer
+        than a step's share goes on in the next calls (the estimate of its start), and
+        True comes with the call that finishes it.
         """
+        if self._renewal is not None:
+            return self._renew_some()
         fraction, sigmas = COMMIT_STRICT if strict else COMMIT_RELAXED
         p = self._p
         candidate = _drive(p)
@@ -287,9 +299,8 @@ class DriveTracker:
                 significant = True
         if not significant:
             return False
-        self._drive = candidate
-        self._rebuild()
-        return True
+        self._renewal = (candidate, [self._segments[0]], self._segments[0])
+        return self._renew_some()
 
     def state_at(self, t: float) -> DriveState:
         """
@@ -509,11 +520,29 @@ class DriveTracker:
             self._prior_cov = self._cov + np.diag((0.05 * self._scale) ** 2)
             self._windows_done += 1
 
-    def _rebuild(self) -> None:
-        """Re-run the committed model on the commands kept, from the oldest state."""
+    def _renew_some(self) -> bool:
+        """
+        Re-run the renewed drive on up to _REBUILD_PER_STEP more of the kept commands.
+
+        From the oldest state kept when the renewal began; the commands sent since are
+        taken up as they come.  Returns True when the re-run has reached the newest
+        command: the renewed drive and its states are then the committed ones.
+        """
+        drive, rebuilt, last = self._renewal
         segs = self._segments
-        rebuilt = [segs[0]]
-        for ts, _, command in segs[1:]:
+        # The kept segment re-run last (the history may have dropped older ones).
+        k = next((i for i in range(len(segs) - 1, -1, -1) if segs[i] is last), None)
+        if k is None:
+            # It left the history (no renewal work while a braking ran): begin again.
+            rebuilt, k = [segs[0]], 0
+        for seg in segs[k + 1:k + 1 + _REBUILD_PER_STEP]:
+            ts, _, command = seg
             pts, pstate, pcommand = rebuilt[-1]
-            rebuilt.append((ts, self._drive.advance(pstate, pcommand, ts - pts), command))
-        self._segments = rebuilt
+            rebuilt.append((ts, drive.advance(pstate, pcommand, ts - pts), command))
+            last = seg
+        if last is not segs[-1]:
+            self._renewal = (drive, rebuilt, last)
+            return False
+        # The same commands, less those that left the history meanwhile.
+        self._drive, self._segments, self._renewal = drive, rebuilt[-len(segs):], None
+        return True
