@@ -128,6 +128,9 @@ def test_a_stop_signal_leaves_a_stopped_drive(observed, signum):
     send_target(observer, spin_until, 20.0)
     # A 20 m move from rest starts at +Vmax.
     spin_until(lambda: observer.commands and observer.commands[-1] > 0.5, 'move')
+    # The mode topic is matched on its own: a signal sent before it is would leave its
+    # last word for a subscriber the dead process never met.
+    spin_until(lambda: observer.modes and observer.modes[-1] != 'idle', 'moving mode')
     process.send_signal(signum)
     assert process.wait(timeout=EXIT_TIMEOUT_S) == 0, log_text(stderr)
     spin_until(lambda: observer.commands[-1] == 0.0, 'stop command')
