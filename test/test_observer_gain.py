@@ -26,7 +26,7 @@ import math
 from antisway_ros.core.estimator import BlockObserver, filter_riccati
 import numpy as np
 import pytest
-from scipy.linalg import expm, solve_discrete_are
+from scipy.linalg import solve_discrete_are
 
 
 def test_the_scalar_equation_has_its_closed_form_root():
@@ -42,14 +42,7 @@ def test_the_scalar_equation_has_its_closed_form_root():
 @pytest.mark.parametrize('rigging_m, ratio', [(0.5, 1.0), (1.5, 5.0), (3.0, 10.0)])
 @pytest.mark.parametrize('dt_s', [0.001, 0.01, 0.2])
 def test_the_rigged_observers_equation_matches_scipy(length_m, rigging_m, ratio, dt_s):
-    observer = BlockObserver(9.80665, rigging_m, ratio)
-    block = observer.model(length_m).block
-    f = expm(block.a_matrix * dt_s)
-    c = np.zeros(len(f))
-    c[0] = 1.0
-    q = (observer.ACCEL_NOISE_MPS2 ** 2 * dt_s) * np.outer(block.b_vector, block.b_vector)
-    q += 1e-12 * np.eye(len(f))
-    r = observer.ANGLE_NOISE_RAD ** 2
+    f, c, q, r = BlockObserver(9.80665, rigging_m, ratio).filter_equation(length_m, dt_s)
     p = filter_riccati(f, c, q, r)
     reference = solve_discrete_are(f.T, c[:, None], q, np.array([[r]]))
     scale = np.max(np.abs(reference))

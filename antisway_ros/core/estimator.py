@@ -200,18 +200,28 @@ class BlockObserver:
         key = ('gain', grid, dt)
         gain = self._cache.get(key)
         if gain is None:
-            block = self.model(math.exp(grid * _GAIN_GRID)).block
-            f = expm(block.a_matrix * dt)
-            c = np.zeros(len(f))
-            c[0] = 1.0
-            q = (self.ACCEL_NOISE_MPS2 ** 2 * dt) * np.outer(block.b_vector, block.b_vector)
-            q += 1e-12 * np.eye(len(f))
-            r = self.ANGLE_NOISE_RAD ** 2
+            f, c, q, r = self.filter_equation(math.exp(grid * _GAIN_GRID), dt)
             p = filter_riccati(f, c, q, r)
             self.solves += 1
             gain = p @ c / float(c @ p @ c + r)
             self._cache[key] = gain
         return gain
+
+    def filter_equation(self, length: float, dt: float) -> tuple:
+        """
+        Return the Kalman filter's (F, c, Q, r) for a cable length (m) and a step (s).
+
+        F the exact step of the linear model, c the cable angle's output row, Q the
+        process noise of an unknown trolley acceleration (ACCEL_NOISE_MPS2, white over
+        the step) and r the angle reading's variance (ANGLE_NOISE_RAD squared), rad^2.
+        """
+        block = self.model(length).block
+        f = expm(block.a_matrix * dt)
+        c = np.zeros(len(f))
+        c[0] = 1.0
+        q = (self.ACCEL_NOISE_MPS2 ** 2 * dt) * np.outer(block.b_vector, block.b_vector)
+        q += 1e-12 * np.eye(len(f))
+        return f, c, q, self.ANGLE_NOISE_RAD ** 2
 
     def reset_state(self, theta_rad: float, length: float, velocity_mps: float) -> tuple:
         """Return the state of a load hanging still in line with the cable at theta_rad."""
