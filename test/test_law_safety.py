@@ -53,14 +53,23 @@ QUIET = {'angle_noise_rad': 0.0, 'velocity_noise_mps': 0.0, 'position_noise_m': 
 
 def scenario(*, drive, cable_m=10.0, v_max=1.0, latency_s=0.0, distance=3.0,
              duration_s=12.0, glitches=(), sensors=None, controller=None, plant=None,
-             start_m=0.0, seed=3):
-    """Return a move from ``start_m`` to ``start_m + distance`` (t = 0.2 s) on the crane given."""
+             start_m=0.0, seed=3, angle_stamped=None):
+    """
+    Return a move from ``start_m`` to ``start_m + distance`` (t = 0.2 s) on the crane given.
+
+    A late angle sensor stamps its readings on arrival and the controller is told the
+    latency (told for a sensor that stamps the instant it took a reading, the latency
+    would be taken off twice: ``angle_stamped=True`` makes that mistake on purpose).
+    """
+    if angle_stamped is None:
+        angle_stamped = latency_s == 0.0
     return Scenario.from_dict({
         'duration_s': duration_s, 'seed': seed,
         'targets': [{'time_s': 0.2, 'position_m': start_m + distance}],
         'plant': {'cable_length_m': cable_m, 'trolley_position_m': start_m,
                   'drive': {'velocity_limit_mps': 5.0, **drive},
-                  'sensors': {**(sensors or {}), 'sway_angle_rad': {'latency_s': latency_s}},
+                  'sensors': {**(sensors or {}), 'sway_angle_rad': {
+                      'latency_s': latency_s, 'stamped': angle_stamped}},
                   'glitches': [{'time_s': t, 'measurement': m, 'value': v}
                                for t, m, v in glitches],
                   **(plant or {})},
@@ -250,16 +259,19 @@ class TooManyPlans(Exception):
     """The law asked for more plans than a move may need (the run stops there)."""
 
 
-@pytest.mark.xfail(strict=True, raises=TooManyPlans, reason=(
-    'S-curve 2 m/s^3 (3 m/s^2, 50 ms), angle 50 ms late (told), 3 m on 5 m: re-planned '
-    'every 0.3 s ("off the plan by 1 mm and 5-8 mm of sway"), 12 plans in the first '
-    '4.3 s of sim time, each 0.6-17 s of wall time inline'))
-def test_a_late_sensor_on_an_s_curve_drive_does_not_replan_without_end():
+@pytest.mark.parametrize('stamped', [False, pytest.param(
+    True, marks=pytest.mark.xfail(strict=True, raises=TooManyPlans, reason=(
+        'the 50 ms told for a sensor that stamps its readings (taken off twice: the law '
+        'dates each reading 50 ms before it was taken): re-planned every 0.3 s, "off the '
+        'plan by 1 mm and 5-8 mm of sway"')))])
+def test_a_late_sensor_on_an_s_curve_drive_does_not_replan_without_end(stamped):
     # Each plan is a fresh minimum-time LP; a real-time worker that needs seconds per
     # plan never delivers one if the law asks again every 0.3 s.  A move needs its plan,
-    # a re-plan or two for drift, and the regulator: four is plenty.
+    # a re-plan or two for drift, and the regulator: four is plenty.  S-curve 2 m/s^3
+    # (3 m/s^2, 50 ms), the angle 50 ms late and the controller told so, 3 m on 5 m.
     s = scenario(drive={'accel_limit_mps2': 3.0, 'lag_s': 0.05, 'jerk_limit_mps3': 2.0},
-                 cable_m=5.0, latency_s=0.05, distance=3.0, duration_s=15.0)
+                 cable_m=5.0, latency_s=0.05, distance=3.0, duration_s=15.0,
+                 angle_stamped=stamped)
     law = AntiSwayController(s.controller)
 
     def on_sample(t, state, out):

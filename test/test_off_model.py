@@ -70,20 +70,23 @@ FAMILIES = {
                        {'drive_jerk_limit_mps3': math.inf}, 20.0, 32.0),
     'slower_drive_untold': ({'drive': {**DRIVE, 'accel_limit_mps2': 2.0, 'lag_s': 0.08}},
                             {'drive_accel_limit_mps2': 3.0, 'drive_lag_s': 0.05}, 20.0, 32.0),
+    # A late sensor either stamps the instant it took a reading (the law sees the age)
+    # or is stamped on arrival and the controller is told the latency.
+    'angle_30ms_late_stamped': ({'drive': DRIVE,
+                                 'sensors': {'sway_angle_rad': {'latency_s': 0.03}}},
+                                {}, 20.0, 32.0),
     'angle_30ms_late_told': ({'drive': DRIVE,
-                              'sensors': {'sway_angle_rad': {'latency_s': 0.03}}},
+                              'sensors': {'sway_angle_rad': {'latency_s': 0.03,
+                                                             'stamped': False}}},
                              {'angle_latency_s': 0.03}, 20.0, 32.0),
     'long_50m_at_2mps': ({'drive': DRIVE}, {'v_max_mps': 2.0}, 50.0, 34.0),
     'slow_drive_0.3': ({'drive': {**DRIVE, 'accel_limit_mps2': 0.3}}, {}, 5.0, 20.0),
 }
 
 
-@pytest.mark.parametrize('family', list(FAMILIES) + [
-    pytest.param('angle_30ms_late_8m', marks=pytest.mark.xfail(strict=True, reason=(
-        'angle 30 ms late (told), 8 m on 10 m: the law takes 13.41 s against the ZV '
-        "shaper's 11.61 s on the same crane (+15.5 %, limit +10 %)")))])
+@pytest.mark.parametrize('family', list(FAMILIES) + ['angle_30ms_late_told_8m'])
 def test_an_off_model_crane_settles_no_slower_than_zv_plus_ten_percent(family):
-    if family == 'angle_30ms_late_8m':
+    if family == 'angle_30ms_late_told_8m':
         plant, controller, distance, duration = FAMILIES['angle_30ms_late_told']
         distance, duration = 8.0, 22.0
     else:
@@ -132,3 +135,14 @@ def test_a_very_slow_drive_settles():
     # Independent floor: bang-bang acceleration at 0.1 m/s^2 over 2 m takes
     # 2 sqrt(D / a) = 8.9 s (the lag only adds); nothing on this drive is faster.
     assert record.metrics.transfer_time_s >= 2.0 * math.sqrt(2.0 / 0.1) - 0.05
+
+
+def test_a_latency_taken_off_twice_still_settles_honestly():
+    # The controller told 30 ms for a sensor that stamps the instant it took each
+    # reading: the law dates every reading 30 ms too early.  A configuration error, and
+    # a known cost (the braking lands about 20 mm off with 30 mm of sway, the regulator
+    # brings the load in, about 3 s more): the law must still settle and never claim
+    # it early.
+    plant = {'drive': DRIVE, 'sensors': {'sway_angle_rad': {'latency_s': 0.03}}}
+    record = run_scenario(scenario(plant, {'angle_latency_s': 0.03}, 8.0, 22.0))
+    assert_settled_and_honest(record, 8.0)
