@@ -1,8 +1,8 @@
 # The nominal move with an angle sensor that delivers its readings 80 ms late and
 # unstamped (an unstamped topic: stamped on arrival), the other sensors in step.  The
-# controller is not told the latency.  Measured with the law of this commit: settles
-# 3 s late (25.6 s) with 17.5 mm of residual sway, as it does when told
-# angle_latency_s = 0.08 (the law does not yet predict a reading over its age).
+# controller is not told the latency: the law identifies it in the first start and
+# predicts each reading over its age (`simulate` on this file: 22.55 s, 1.2 mm of
+# residual sway, as the nominal move's 22.55 s).
 name: late_angle_sensor
 description: the nominal 20 m move, angle readings 80 ms late and stamped on arrival
 duration_s: 30.0
