@@ -550,6 +550,11 @@ def test_a_second_controller_is_refused_and_a_foreign_publisher_faults(rig):
 #: Mixed sensor rates, Hz, and phases, s, within the ranges of real cranes.
 MIXED = {'sway_angle_rad': (40.0, 0.003), 'trolley_velocity_mps': (200.0, 0.0),
          'trolley_position_m': (50.0, 0.0011), 'cable_length_m': (5.0, 0.037)}
+#: The ends of issue 10's ranges (angle 20-100 Hz, encoders 50-1000 Hz, cable 5-100 Hz).
+SLOW_ANGLE = {'sway_angle_rad': (20.0, 0.013), 'trolley_velocity_mps': (50.0, 0.007),
+              'trolley_position_m': (1000.0, 0.0004), 'cable_length_m': (100.0, 0.006)}
+FAST_ANGLE = {'sway_angle_rad': (100.0, 0.0045), 'trolley_velocity_mps': (1000.0, 0.0002),
+              'trolley_position_m': (200.0, 0.001), 'cable_length_m': (50.0, 0.013)}
 IN_STEP = {name: (100.0, 0.0) for name in MIXED}
 CONTROL_PERIOD_NS = 10_000_000
 
@@ -610,21 +615,32 @@ def run_closed_loop(controller, gantry, spin_until, rates, target_m, duration_s)
     return ticks, answered, settled, state.trolley_position_m, sway
 
 
-@pytest.mark.parametrize('rates', [MIXED], ids=['mixed'])
+def expected_ticks(rates, duration_s):
+    """Return the control ticks from the one at or after every sensor's second reading."""
+    known_ns = max(round((phase + 1.0 / rate) * 1e9) for rate, phase in rates.values())
+    first = -(-known_ns // CONTROL_PERIOD_NS)
+    return round(duration_s * 1e9) // CONTROL_PERIOD_NS - first + 1
+
+
+@pytest.mark.parametrize('rates', [MIXED, SLOW_ANGLE, FAST_ANGLE],
+                         ids=['mixed', 'slow_angle', 'fast_angle'])
 def test_mixed_rate_sensors_give_one_command_per_control_period_and_settle_as_in_step(
         rig, rates):
     controller, gantry, spin_until = rig()
     ticks, answered, settled, position, sway = run_closed_loop(
         controller, gantry, spin_until, rates, 3.0, 9.0)
-    # Every tick from 240 ms to 9 s (the cable's second reading, at 237 ms, gives its rate).
-    assert answered == ticks == 877
+    # Every tick from the one at which the slowest sensor's second reading gave its rate
+    # (for 'mixed' the cable's, at 237 ms: 877 ticks from 240 ms to 9 s).
+    assert answered == ticks == expected_ticks(rates, 9.0)
     # /diagnostics: the measured rates, and a WARN for the 5 Hz cable (far below 100 Hz).
     status, keys = latest_diagnostic(gantry, spin_until, 9.0)
-    assert float(keys['input rate_hz ' + interfaces.CABLE_LENGTH.name]) == pytest.approx(5.0)
-    assert float(keys['input rate_hz ' + interfaces.TROLLEY_VELOCITY.name]) == \
-        pytest.approx(200.0)
-    assert status.level == DiagnosticStatus.WARN, status.message
-    assert interfaces.CABLE_LENGTH.name in status.message
+    for topic, name in ((interfaces.CABLE_LENGTH, 'cable_length_m'),
+                        (interfaces.TROLLEY_VELOCITY, 'trolley_velocity_mps'),
+                        (interfaces.SWAY_ANGLE, 'sway_angle_rad')):
+        assert float(keys['input rate_hz ' + topic.name]) == pytest.approx(rates[name][0])
+    if rates is MIXED:
+        assert status.level == DiagnosticStatus.WARN, status.message
+        assert interfaces.CABLE_LENGTH.name in status.message
     # The same move with every sensor in step with the control clock, as the reference.
     rig.remove(controller)
     rig.remove(gantry)
