@@ -63,6 +63,7 @@ FAMILIES = (
     ('latency', 'angle sensor latency'),
     ('rigging', 'hook + load (double pendulum)'),
     ('accel', 'drive acceleration (matched)'),
+    ('lag', 'drive lag (matched)'),
     ('vmax', 'velocity level Vmax'),
     ('long', 'long moves'),
     ('hoist_braking', 'hoisting during braking'),
@@ -131,6 +132,10 @@ def family_cases(profile: str) -> List[Case]:
     for accel in _grid(profile, (0.1, 0.3, 1.0, 10.0), (0.1, 10.0)):
         cases.append(Case('accel', f'{accel:g} m/s²', {'drive': {'accel_limit_mps2': accel}},
                           {}))
+    # Issue 8's drive range reaches a 1 s lag: the step's work must not grow with it.
+    for lag in _grid(profile, (0.5, 1.0), (1.0,)):
+        cases.append(Case('lag', f'lag {lag:g} s', {'drive': {'lag_s': lag}},
+                          {'drive_lag_s': lag}))
     for v_max in _grid(profile, (0.25, 0.5, 2.0, 3.0), (0.25, 3.0)):
         cases.append(Case('vmax', f'Vmax {v_max:g} m/s', {}, {'v_max_mps': v_max}))
     for distance, v_max in _grid(profile, ((50.0, 1.0), (90.0, 1.0), (50.0, 2.0), (90.0, 2.0)),
