@@ -434,7 +434,7 @@ class ThreePhase:
         if -c != final and not (last is not None and last[1] <= LANDING_RADIUS
                                 and last[0] <= math.pi):
             target = self._target(move, final, plane, st, (c, -c), move.plan)
-            plan = plane.two_switch_plan(st, -c, final, guess=move.plan, target=target)
+            plan = self._two_switch(move, st, plane, final, target, step)
         if plan is not None and (last is None or plan[0] + plan[1] < last[0]):
             at = self._due(plan[0], step)
             move.plan = (plan[0] - step, plan[1]) if at is None else None
@@ -444,6 +444,47 @@ class ThreePhase:
             return None
         at = self._due(last[0], step)
         return (c, None, last[1]) if at is None else (final, at, last[1])
+
+    def _two_switch(self, move: Move, st: PhaseState, plane: PhasePlane, final: float,
+                    target: complex, step: float) -> Optional[Tuple[float, float]]:
+        """
+        Return the two-switch plan from this state (through -level, then ``final``), or None.
+
+        Warm-started by the last sample's plan, it is one Newton solve.  When that fails,
+        the rest of the solve (the settled-drive guess, the grid) takes a stage a sample
+        (:meth:`~antisway_ros.core.planner.PhasePlane.two_switch_stages`), none more in a
+        sample that has had its costly job: on a slow drive (a 1 s lag) the whole solve
+        was 2-3 ms in one step.  It goes on from the state of the sample it began in: the
+        current arc is held meanwhile, so that state's plan, less the samples spent, is
+        the plan now (None while it runs, or if its first switch has passed).
+        """
+        key = (st.level, final)
+        pending = move.extra.pop('two_switch', None)
+        if pending is not None and pending[0] == key:
+            _, stages, spent = pending
+            spent += 1
+            stages_left = 1
+        else:
+            stages = plane.two_switch_stages(st, -st.level, final, guess=move.plan,
+                                             target=target)
+            spent = 0
+            stages_left = 2   # the warm start, and one more if it failed
+        if move.extra.get('busy_at') == move.extra.get('samples', 0):
+            stages_left = min(stages_left, 1)
+        while True:
+            try:
+                next(stages)
+            except StopIteration as done:
+                plan = done.value
+                break
+            stages_left -= 1
+            if stages_left <= 0:
+                move.extra['two_switch'] = (key, stages, spent)
+                return None
+        if plan is None or spent == 0:
+            return plan
+        first = plan[0] - spent * step
+        return (first, plan[1]) if first >= -0.05 else None
 
     def _due(self, when: float, step: float) -> Optional[float]:
         """
