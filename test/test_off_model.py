@@ -30,7 +30,9 @@ to the cable, does not settle there at all.
 
 import math
 
+from antisway_ros.core.law import AntiSwayController
 from antisway_ros.core.metrics import sway_amplitude
+from antisway_ros.core.planner import PhasePlane
 from antisway_ros.core.scenario import Scenario
 from antisway_ros.core.shapers import ZVShaper
 from antisway_ros.core.simulator import run_scenario
@@ -146,3 +148,32 @@ def test_a_latency_taken_off_twice_still_settles_honestly():
     plant = {'drive': DRIVE, 'sensors': {'sway_angle_rad': {'latency_s': 0.03}}}
     record = run_scenario(scenario(plant, {'angle_latency_s': 0.03}, 8.0, 22.0))
     assert_settled_and_honest(record, 8.0)
+
+
+def test_a_slow_drives_braking_solves_its_two_switch_plan_a_stage_a_step(monkeypatch):
+    # A 1 s lag: the two-switch plan's warm start fails in the braking, and its whole
+    # solve (three Newton runs and the grid search) in one control step was 2.6 ms.
+    # Counted here, not timed: the stages (a Newton run or the grid) of one step.
+    stages = []
+    for name in ('_newton', '_grid_guess'):
+        original = getattr(PhasePlane, name)
+
+        def counted(self, *args, _original=original, **kwargs):
+            stages[-1] += 1
+            return _original(self, *args, **kwargs)
+        monkeypatch.setattr(PhasePlane, name, counted)
+    s = scenario({'drive': {**DRIVE, 'lag_s': 1.0}}, {'drive_lag_s': 1.0}, 20.0, 40.0)
+    law = AntiSwayController(s.controller)
+    braking = []
+    step = law.step
+
+    def counting_step(measurements, t):
+        stages.append(0)
+        out = step(measurements, t)
+        if out.mode.value == 'braking':
+            braking.append(stages[-1])
+        return out
+    law.step = counting_step
+    record = run_scenario(s, law)
+    assert_settled_and_honest(record, 20.0)
+    assert len(braking) > 100 and max(braking) <= 2
