@@ -459,17 +459,17 @@ class ThreePhase:
         the plan now (None while it runs, or if its first switch has passed).
         """
         key = (st.level, final)
+        sample = move.extra.get('samples', 0)   # counted once per sample by the law
         pending = move.extra.pop('two_switch', None)
         if pending is not None and pending[0] == key:
-            _, stages, spent = pending
-            spent += 1
+            _, stages, began = pending
             stages_left = 1
         else:
             stages = plane.two_switch_stages(st, -st.level, final, guess=move.plan,
                                              target=target)
-            spent = 0
+            began = sample
             stages_left = 2   # the warm start, and one more if it failed
-        if move.extra.get('busy_at') == move.extra.get('samples', 0):
+        if move.extra.get('busy_at') == sample:
             stages_left = min(stages_left, 1)
         while True:
             try:
@@ -479,8 +479,9 @@ class ThreePhase:
                 break
             stages_left -= 1
             if stages_left <= 0:
-                move.extra['two_switch'] = (key, stages, spent)
+                move.extra['two_switch'] = (key, stages, began)
                 return None
+        spent = sample - began   # samples since the state it was solved from
         if plan is None or spent == 0:
             return plan
         first = plan[0] - spent * step
