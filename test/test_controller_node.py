@@ -138,6 +138,10 @@ def rig():
         assert spin_until(lambda: gantry.target_pub.get_subscription_count() > 0 and all(
             pub.get_subscription_count() > 0 for pub in inputs)
             and controller.inputs_matched())
+        # The mode topic is latched and the controller publishes 'idle' at construction:
+        # once that has arrived, the gantry hears every later mode change (on a slow
+        # machine the commands could otherwise match before the modes did).
+        assert spin_until(lambda: gantry.modes)
         return controller, gantry, spin_until
 
     build.context = ctx
