@@ -228,31 +228,57 @@ def test_a_clock_jump_mid_move_brakes_and_replans_without_passing_the_target(whe
     assert loop.plant.state.trolley_position_m == pytest.approx(20.0, abs=0.01)
 
 
-@pytest.mark.parametrize('to_m', [
-    pytest.param(7.0, marks=pytest.mark.xfail(strict=True, reason=(
-        'hoisting 10 -> 7 m at 1 m/s from 19.5 s, in the braking: the first stop lands '
-        '34 mm short of the 20 m target'))),
-    pytest.param(13.0, marks=pytest.mark.xfail(strict=True, reason=(
-        'lowering 10 -> 13 m at 1 m/s from 19.5 s, in the braking: the first stop lands '
-        '52 mm past the 20 m target')))])
-def test_hoisting_during_braking_lands_within_ten_millimetres(to_m):
-    # Issue 8: hoisting 10 m -> 7 m at 1 m/s during the braking landed 34-53 mm off with
-    # up to 51 mm of sway.  The first stop is judged: when the law's braking or plan
-    # ends, the trolley at rest.
-    s = scenario(drive={'velocity_limit_mps': 2.5}, distance=20.0, duration_s=30.0,
-                 plant={'hoist': [{'start_s': 19.5, 'to_m': to_m, 'speed_mps': 1.0}]},
-                 seed=2)
+def first_stop(to_m, speed_mps, start_s):
+    """
+    Move 20 m while hoisting 10 m -> ``to_m`` from ``start_s``; return the first stop.
+
+    The first stop is when the law's braking or plan has ended and the trolley is at
+    rest: (its position error m, sway amplitude m, the run's record).
+    """
+    s = scenario(drive={'velocity_limit_mps': 2.5}, distance=20.0, duration_s=34.0,
+                 plant={'hoist': [{'start_s': start_s, 'to_m': to_m,
+                                   'speed_mps': speed_mps}]}, seed=2)
     record = run_scenario(s)
     series = record.series
     moving = np.isin(series.mode, ('start', 'cruise', 'braking', 'planned'))
     k_end = int(np.argmax(~moving & (series.t > 1.0)))
-    assert series.t[k_end] > 19.5  # the hoisting did overlap the braking
+    braking = series.t[series.mode == 'braking']
+    # The hoist overlaps the braking (which runs from about 20.2 s to 22.9 s).
+    assert start_s < braking[-1] and start_s + abs(to_m - 10.0) / speed_mps > braking[0]
     still = np.nonzero(np.abs(series.trolley_velocity_mps[k_end:]) <= 0.001)[0]
     k = k_end + int(still[0])
-    assert abs(series.trolley_position_m[k] - 20.0) <= 0.01
-    assert sway_amplitude(series)[k] <= 0.02
+    return series.trolley_position_m[k] - 20.0, sway_amplitude(series)[k], record
+
+
+@pytest.mark.parametrize('to_m, speed_mps, start_s', [
+    (4.0, 0.5, 17.2), (4.0, 0.5, 19.2), (4.0, 1.0, 17.7), (13.0, 0.5, 17.7),
+    (13.0, 0.5, 19.2), (16.0, 1.0, 17.2), (16.0, 1.0, 18.7)])
+def test_a_hoist_going_on_through_the_braking_lands_within_ten_millimetres(
+        to_m, speed_mps, start_s):
+    # Issue 8: hoisting during the braking landed 34-53 mm off with up to 51 mm of sway:
+    # the braking was planned for one constant length.  Its plan is now checked on the
+    # pendulum whose length goes on changing at the measured rate (the Coriolis term
+    # included).  Hoists under way when the braking begins and still going at its end;
+    # before, these landed 3-47 mm off with 20-63 mm of sway.
+    error, sway, record = first_stop(to_m, speed_mps, start_s)
+    assert abs(error) <= 0.01
+    assert sway <= 0.02
     assert record.metrics.settled
     assert record.metrics.position_error_m <= 0.01
+
+
+@pytest.mark.parametrize('to_m, speed_mps, start_s', [
+    pytest.param(7.0, 1.0, 18.2, marks=pytest.mark.xfail(strict=True, reason=(
+        'the hoist stops 1.2 s into the braking, which planned for it going on: the '
+        'first stop lands 56 mm off with 54 mm of sway (the regulator brings it in)'))),
+    pytest.param(13.0, 1.0, 20.7, marks=pytest.mark.xfail(strict=True, reason=(
+        'lowering begins half way through the braking: the first stop lands 63 mm off '
+        'with 42 mm of sway (the regulator brings it in)')))])
+def test_a_hoist_that_starts_or_stops_within_the_braking_lands_within_ten_millimetres(
+        to_m, speed_mps, start_s):
+    error, sway, record = first_stop(to_m, speed_mps, start_s)
+    assert record.metrics.settled and record.metrics.position_error_m <= 0.01
+    assert abs(error) <= 0.01 and sway <= 0.02
 
 
 class TooManyPlans(Exception):

@@ -22,7 +22,7 @@ wrong closed form cannot agree with it by construction.
 import math
 
 from antisway_ros.core.drive import Drive
-from antisway_ros.core.planner import PhasePlane
+from antisway_ros.core.planner import Hoist, PhasePlane
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -152,6 +152,65 @@ def test_the_nonlinear_check_matches_an_independent_integration(drive):
     expected = complex((y[1] * math.cos(y[0]) - y[3]) / k, (y[2] - y[0]) / k) * \
         complex(math.cos(settle), math.sin(settle))
     assert abs(miss) > 1e-4  # a miss worth correcting at this sway
+    assert abs(miss - expected) < 2e-3 * abs(miss)
+
+
+@pytest.mark.parametrize('rate_mps, low_m', [(-1.0, 0.5), (1.0, 0.5), (-1.0, 8.5)],
+                         ids=['hoisting', 'lowering', 'hoisting to the cable limit'])
+def test_the_check_of_a_plan_while_hoisting_matches_the_variable_length_pendulum(
+        rate_mps, low_m):
+    # Issue 8: the braking planned one constant length while the hoist moved the load
+    # (34-53 mm off, up to 51 mm sway).  Here scipy integrates, in metres and seconds,
+    # L theta'' + 2 L' theta' + g sin(theta) = -a cos(theta) with L(t) = 10.5 m + rate t
+    # (held at the cable's limits), against the linear pendulum of the plane's 10 m.
+    g, length, v_level = 9.80665, 10.0, 2.0
+    tau0 = math.sqrt(length / g)
+    k = v_level / math.sqrt(g * length)
+    drive = Drive(3.0, math.inf, 0.05)
+    hoist = Hoist(10.5 / length, rate_mps * tau0 / length, low_m / length, 50.0 / length)
+    plane = PhasePlane(drive, tau0, k, hoist)
+    s = plane.switch(plane.state(1.0, 0.0, (1.0, 0.0, 1.0), 1.0), -1.0)
+    plan = plane.two_switch_plan(s, 1.0, 0.0)
+    miss = plane.nonlinear_miss(s, (-1.0, 1.0), plan, 0.0)
+
+    def cable(t):
+        value = 10.5 + rate_mps * t
+        if rate_mps < 0.0 and value <= low_m:
+            return low_m, 0.0
+        return value, rate_mps
+
+    settle = plane.settle_time(plane.run(s, (-1.0, 1.0), plan, 0.0))
+    z = s.zc + drive.response(s.drive, s.level) + s.drive[2]
+    theta = -k * z.imag
+    dpsi = z.real - s.drive[2]    # the load's velocity relative to the trolley's, v_level
+    y = [theta, v_level * dpsi / (10.5 * math.cos(theta)), theta, v_level * dpsi / length]
+    state, start = s.drive, 0.0
+    for level, tau in [(-1.0, plan[0]), (1.0, plan[1]), (0.0, settle)]:
+        def rhs(t, v, state=state, level=level, start=start):
+            r, rate, vel = drive.advance(state, level, t / tau0 - start)
+            a = (r - vel) / drive.lag * v_level / tau0      # m/s^2
+            big, big_rate = cable(t)
+            return [v[1], (-a * math.cos(v[0]) - g * math.sin(v[0]) - 2.0 * big_rate * v[1])
+                    / big, v[3], (-a - g * v[2]) / length]
+
+        corners, t0 = [0.0], 0.0
+        for piece, *_ in drive.pieces(state[0], state[1], level)[:-1]:
+            t0 += piece
+            if t0 < tau:
+                corners.append(t0)
+        corners.append(tau)
+        # Split at the drive's corners and where the cable reaches its limit.
+        limit = (low_m - 10.5) / rate_mps / tau0
+        times = sorted([start + c for c in corners]
+                       + ([limit] if start < limit < start + tau else []))
+        for a, b in zip(times, times[1:]):
+            y = solve_ivp(rhs, (a * tau0, b * tau0), y, rtol=1e-11, atol=1e-12).y[:, -1]
+        state, start = drive.advance(state, level, tau), start + tau
+    big, _ = cable(start * tau0)
+    expected = complex((big * y[1] * math.cos(y[0]) - length * y[3]) / v_level,
+                       (y[2] - y[0]) / k) * complex(math.cos(settle), math.sin(settle))
+    still = PhasePlane(drive, tau0, k).nonlinear_miss(s, (-1.0, 1.0), plan, 0.0)
+    assert abs(miss - still) > 0.03   # the hoist is worth planning for (6 cm and more)
     assert abs(miss - expected) < 2e-3 * abs(miss)
 
 

@@ -54,7 +54,7 @@ from typing import NamedTuple, Optional, Sequence, Tuple
 
 from .drive import Drive, DriveState
 
-__all__ = ['PhasePlane', 'PhaseState', 'clockwise_angle', 'finish']
+__all__ = ['Hoist', 'PhasePlane', 'PhaseState', 'clockwise_angle', 'finish']
 
 TWO_PI = 2.0 * math.pi
 #: Samples of the residual while the drive still settles (the search for a last switch).
@@ -119,6 +119,45 @@ class PhaseState(NamedTuple):
         return self.drive[2]
 
 
+class Hoist(NamedTuple):
+    """
+    The pendulum's length over a plan, relative to the plane's: ``ratio + rate tau``.
+
+    ``ratio`` is the length now over the length the plane is scaled for (1 when it is
+    planned for the length now), ``rate`` its change per tau0 (the hoist's m/s times
+    tau0 over that length), held within ``[low, high]`` (the cable's limits): the hoist
+    is assumed to go on as it goes now.
+    """
+
+    ratio: float
+    rate: float
+    low: float
+    high: float
+
+    def at(self, tau: float) -> Tuple[float, float]:
+        """Return (1 / lambda, 2 lambda' / lambda) at tau: the pendulum's coefficients."""
+        lam = self.ratio + self.rate * tau
+        if lam <= self.low:
+            return 1.0 / self.low, 0.0
+        if lam >= self.high:
+            return 1.0 / self.high, 0.0
+        return 1.0 / lam, 2.0 * self.rate / lam
+
+    def ratio_at(self, tau: float) -> float:
+        """Return the length ratio lambda at tau."""
+        return min(max(self.ratio + self.rate * tau, self.low), self.high)
+
+    def stops_at(self) -> float:
+        """Return the tau at which the length reaches its limit (inf if it never does)."""
+        if self.rate == 0.0:
+            return math.inf
+        return ((self.low if self.rate < 0.0 else self.high) - self.ratio) / self.rate
+
+
+#: A pendulum of the plane's length throughout.
+NO_HOIST = Hoist(1.0, 0.0, 1.0, 1.0)
+
+
 class PhasePlane:
     """
     The drive in phase-plane units for one velocity level and cable length.
@@ -126,13 +165,16 @@ class PhasePlane:
     ``drive`` is the :class:`~antisway_ros.core.drive.Drive` scaled to those units
     (tau0 ``tau0_s`` seconds and the level).  ``sway_scale`` is the sway angle (rad) of
     a unit of phi, ``v_level / sqrt(g L)``: the size of the pendulum's non-linearity
-    (:meth:`nonlinear_miss`).
+    (:meth:`nonlinear_miss`); ``hoist`` the pendulum's length over a plan, which the
+    linear model holds at the plane's.
     """
 
-    def __init__(self, drive: Drive, tau0_s: float = math.nan, sway_scale: float = 0.0):
+    def __init__(self, drive: Drive, tau0_s: float = math.nan, sway_scale: float = 0.0,
+                 hoist: Hoist = NO_HOIST):
         self.drive = drive
         self.tau0_s = tau0_s
         self.sway_scale = sway_scale
+        self.hoist = hoist
         self._step_gain = {}
 
     # -- exact propagation -------------------------------------------------------------
@@ -217,16 +259,20 @@ class PhasePlane:
     def nonlinear_miss(self, s: PhaseState, levels: Sequence[float],
                        durations: Sequence[float], final: float) -> complex:
         """
-        Return how far the non-linear pendulum ends from the linear model, phase units.
+        Return how far the real pendulum ends from the linear model, phase units.
 
         The plan (each level for its duration, then ``final`` until the drive settles)
-        is integrated on the full pendulum, which in these units reads ``theta'' = -k u'
-        cos(theta) - sin(theta)`` with ``k`` the sway scale and ``theta = -k phi``, and on
-        the linear one (``-k u' - theta``) by the same RK4 steps, so that their difference
-        is free of the steps' error; it is returned as an equivalent state at the final
-        switch.  A plan that aims its linear end at minus this lands the real load at
-        rest: at 2 m/s on a 10 m cable the sway reaches 0.15 rad, where the linear
-        model's stop is 2-3 cm long.
+        is integrated on the full pendulum of length ``lambda L`` (:attr:`hoist`), which
+        in these units reads ``lambda theta'' + 2 lambda' theta' = -k u' cos(theta) -
+        sin(theta)`` with ``k`` the sway scale and ``theta = -k phi``, and on the linear
+        one of the plane's length (``theta'' = -k u' - theta``) by the same RK4 steps, so
+        that their difference is free of the steps' error; it is returned as an
+        equivalent state at the final switch.  A plan that aims its linear end at minus
+        this lands the real load at rest: at 2 m/s on a 10 m cable the sway reaches 0.15
+        rad, where the linear model's stop is 2-3 cm long; hoisting 10 -> 7 m during a
+        braking changes the pendulum's frequency by a fifth, and the Coriolis term
+        ``2 lambda' theta'`` pumps or damps the sway.  In both, psi is the load's
+        velocity (``lambda theta' cos(theta) / k`` from the trolley's).
         """
         k = self.sway_scale
         if k == 0.0:
@@ -235,25 +281,33 @@ class PhasePlane:
         u0 = s.drive[2]
         z = s.zc + drive.response(s.drive, s.level) + u0
         theta = -k * z.imag
-        y = [theta, k * (z.real - u0) / math.cos(theta), theta, k * (z.real - u0)]
+        ratio = self.hoist.ratio
+        y = [theta, k * (z.real - u0) / (ratio * math.cos(theta)), theta, k * (z.real - u0)]
         state = s.drive
         settle = self.settle_time(self.run(s, levels, durations, final))
+        elapsed = 0.0
         for level, tau in list(zip(levels, durations)) + [(final, settle)]:
-            state = self._integrate(y, state, level, tau)
-        miss = complex((y[1] * math.cos(y[0]) - y[3]) / k, (y[2] - y[0]) / k)
+            state = self._integrate(y, state, level, tau, elapsed)
+            elapsed += max(tau, 0.0)
+        ratio = self.hoist.ratio_at(elapsed)
+        miss = complex((ratio * y[1] * math.cos(y[0]) - y[3]) / k, (y[2] - y[0]) / k)
         return miss * cmath.exp(1j * settle)
 
-    def _integrate(self, y, state, level: float, tau: float):
+    def _integrate(self, y, state, level: float, tau: float, elapsed: float = 0.0):
         """
         Advance y = [theta, theta', linear theta, linear theta'] by RK4 over tau.
 
-        Holding ``level`` from the drive ``state``; returns the drive's state after.
+        Holding ``level`` from the drive ``state``, ``elapsed`` tau0 into the plan (the
+        hoist's clock); returns the drive's state after.
         After the ramp generator's last piece the acceleration is the lag's smooth
         decay: there the steps are longer (:data:`_NONLINEAR_TAIL_STEPS`), or a long
         arc or a slow drive's eight lags (25-90 steps) would make the check's cost grow
         with them.
         """
         drive, k, lag = self.drive, self.sway_scale, self.drive.lag
+        # A constant length (no hoisting) has constant coefficients: no call per stage.
+        steady = self.hoist.at(0.0) if self.hoist.rate == 0.0 else None
+        pendulum = self.hoist.at
         if tau <= 0.0:
             return state
         knots, t = [0.0], 0.0
@@ -261,6 +315,10 @@ class PhasePlane:
             t += piece
             if t < tau:
                 knots.append(t)
+        # The hoist stopping at the cable's limit is a corner too (lambda' jumps to 0).
+        stop = self.hoist.stops_at() - elapsed
+        if 0.0 < stop < tau:
+            knots = sorted(knots + [stop])
         knots.append(tau)
 
         def accel(u_time):
@@ -269,7 +327,8 @@ class PhasePlane:
 
         cos, sin = math.cos, math.sin
         # The RK4 stages written out on scalars (the step's hot loop); the linear
-        # pendulum's rates are -k acc - theta, the full one's -k acc cos - sin.
+        # pendulum's rates are -k acc - theta, the full one's (-k acc cos - sin) / lambda
+        # - 2 lambda' / lambda theta'.
         y0, y1, y2, y3 = y
         for a, b in zip(knots, knots[1:]):
             n = max(1, math.ceil((b - a) / _NONLINEAR_STEP))
@@ -281,13 +340,23 @@ class PhasePlane:
                 t0 = a + i * h
                 # Inside a piece: the one-sided acceleration at its edges.
                 a0, am, a1 = accel(t0 + 1e-9), accel(t0 + 0.5 * h), accel(t0 + h - 1e-9)
-                p1, q1, r1, s1 = y1, -k * a0 * cos(y0) - sin(y0), y3, -k * a0 - y2
+                if steady is None:
+                    (i0, c0), (im, cm), (i1, c1) = (pendulum(elapsed + t0 + 1e-9),
+                                                    pendulum(elapsed + t0 + half),
+                                                    pendulum(elapsed + t0 + h - 1e-9))
+                else:
+                    (i0, c0), (im, cm), (i1, c1) = steady, steady, steady
+                p1, q1 = y1, (-k * a0 * cos(y0) - sin(y0)) * i0 - c0 * y1
+                r1, s1 = y3, -k * a0 - y2
                 u0, u1, u2, u3 = y0 + half * p1, y1 + half * q1, y2 + half * r1, y3 + half * s1
-                p2, q2, r2, s2 = u1, -k * am * cos(u0) - sin(u0), u3, -k * am - u2
+                p2, q2 = u1, (-k * am * cos(u0) - sin(u0)) * im - cm * u1
+                r2, s2 = u3, -k * am - u2
                 u0, u1, u2, u3 = y0 + half * p2, y1 + half * q2, y2 + half * r2, y3 + half * s2
-                p3, q3, r3, s3 = u1, -k * am * cos(u0) - sin(u0), u3, -k * am - u2
+                p3, q3 = u1, (-k * am * cos(u0) - sin(u0)) * im - cm * u1
+                r3, s3 = u3, -k * am - u2
                 u0, u1, u2, u3 = y0 + h * p3, y1 + h * q3, y2 + h * r3, y3 + h * s3
-                p4, q4, r4, s4 = u1, -k * a1 * cos(u0) - sin(u0), u3, -k * a1 - u2
+                p4, q4 = u1, (-k * a1 * cos(u0) - sin(u0)) * i1 - c1 * u1
+                r4, s4 = u3, -k * a1 - u2
                 y0 += sixth * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
                 y1 += sixth * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
                 y2 += sixth * (r1 + 2.0 * r2 + 2.0 * r3 + r4)

@@ -40,7 +40,7 @@ from typing import Optional, Tuple
 from .config import ControllerConfig
 from .drive import Drive
 from .estimator import Estimate
-from .planner import finish, PhasePlane, PhaseState
+from .planner import finish, Hoist, PhasePlane, PhaseState
 from .switch_lines import SwitchLine
 
 __all__ = ['Move', 'Decision', 'ThreePhase', 'SHORT_MOVE_CRUISE', 'nominal_braking_travel']
@@ -219,7 +219,24 @@ class ThreePhase:
         return tau0, PhasePlane(Drive(d.accel_limit_mps2 * tau0 / level_mps,
                                       d.jerk_limit_mps3 * tau0 ** 2 / level_mps,
                                       d.lag_s / tau0), tau0,
-                                level_mps / math.sqrt(self.config.g_mps2 * length))
+                                level_mps / math.sqrt(self.config.g_mps2 * length),
+                                self.hoist(est, length, tau0))
+
+    def hoist(self, est: Estimate, length: float, tau0: float) -> Hoist:
+        """
+        Return the pendulum's length over a plan on a plane of ``length`` m (tau0 s).
+
+        The hoist is taken to go on at its measured rate until the cable reaches its
+        plausible range; below :data:`HOIST_DEADBAND_MPS` the rate is the estimate's
+        noise and the length is held.
+        """
+        cfg, now = self.config, est.pendulum_length_m
+        rate = est.cable_rate_mps if abs(est.cable_rate_mps) > HOIST_DEADBAND_MPS else 0.0
+        # The pendulum moves with the cable (a rigged load's equivalent length too).
+        low = max(now + cfg.cable_min_m - est.cable_length_m, 0.1 * now)
+        high = max(now + cfg.cable_max_m - est.cable_length_m, now)
+        return Hoist(now / length, rate * tau0 / length, min(low, now) / length,
+                     high / length)
 
     def phase_state(self, move: Move, plane: PhasePlane, est: Estimate, held_mps: float,
                     pendulum_length_m: Optional[float] = None) -> PhaseState:
