@@ -142,9 +142,14 @@ def family_cases(profile: str) -> List[Case]:
                                  ((90.0, 2.0),)):
         cases.append(Case('long', f'{distance:g} m at {v_max:g} m/s', {}, {'v_max_mps': v_max},
                           distance_m=distance))
-    # The nominal braking runs from about 20.6 s to 22.6 s; the hoist spans it.
-    hoists = _grid(profile, ((7.0, 1.0, 19.5), (4.0, 1.0, 18.5), (13.0, 1.0, 19.5),
-                             (7.0, 0.5, 19.0)), ((4.0, 1.0, 18.5),))
+    # The nominal braking runs from about 20.6 s to 22.6 s.  Hoisting and lowering, 3 m
+    # and 6 m, from 17.5 s (under way before the braking; the 3 m at 1 m/s ends at its
+    # start), 19 s (through it), 20.5 s and 21.5 s (begun within it).
+    hoists = _grid(profile, tuple((to_m, speed, start)
+                                  for to_m, speed in ((7.0, 1.0), (4.0, 1.0), (13.0, 1.0),
+                                                      (16.0, 1.0), (7.0, 0.5), (13.0, 0.5))
+                                  for start in (17.5, 19.0, 20.5, 21.5)),
+                   ((4.0, 1.0, 18.5),))
     for to_m, speed, start in hoists:
         verb = 'hoist' if to_m < 10.0 else 'lower'
         cases.append(Case('hoist_braking', f'{verb} 10 → {to_m:g} m at {speed:g} m/s from '
