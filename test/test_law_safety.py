@@ -228,12 +228,13 @@ def test_a_clock_jump_mid_move_brakes_and_replans_without_passing_the_target(whe
     assert loop.plant.state.trolley_position_m == pytest.approx(20.0, abs=0.01)
 
 
-def first_stop(to_m, speed_mps, start_s):
+def first_stop(to_m, speed_mps, start_s, overlap=True):
     """
     Move 20 m while hoisting 10 m -> ``to_m`` from ``start_s``; return the first stop.
 
     The first stop is when the law's braking or plan has ended and the trolley is at
-    rest: (its position error m, sway amplitude m, the run's record).
+    rest: (its position error m, sway amplitude m, the run's record).  ``overlap``: the
+    hoist must overlap the braking (checked).
     """
     s = scenario(drive={'velocity_limit_mps': 2.5}, distance=20.0, duration_s=34.0,
                  plant={'hoist': [{'start_s': start_s, 'to_m': to_m,
@@ -243,8 +244,9 @@ def first_stop(to_m, speed_mps, start_s):
     moving = np.isin(series.mode, ('start', 'cruise', 'braking', 'planned'))
     k_end = int(np.argmax(~moving & (series.t > 1.0)))
     braking = series.t[series.mode == 'braking']
-    # The hoist overlaps the braking (which runs from about 20.2 s to 22.9 s).
-    assert start_s < braking[-1] and start_s + abs(to_m - 10.0) / speed_mps > braking[0]
+    # The hoist overlaps the braking (which runs from about 20.2 s to 22.9 s), or not.
+    end_s = start_s + abs(to_m - 10.0) / speed_mps
+    assert (start_s < braking[-1] and end_s > braking[0]) == overlap
     still = np.nonzero(np.abs(series.trolley_velocity_mps[k_end:]) <= 0.001)[0]
     k = k_end + int(still[0])
     return series.trolley_position_m[k] - 20.0, sway_amplitude(series)[k], record
@@ -267,13 +269,24 @@ def test_a_hoist_going_on_through_the_braking_lands_within_ten_millimetres(
     assert record.metrics.position_error_m <= 0.01
 
 
+@pytest.mark.parametrize('to_m, start_s', [(7.0, 16.7), (13.0, 16.7)])
+def test_a_hoist_that_stopped_just_before_the_braking_lands_within_ten_millimetres(
+        to_m, start_s):
+    # 3 m at 1 m/s, ended 0.5 s before the braking: the cable-length tracker took 1.4 s
+    # to see the hoist stop, so the braking was planned for a hoist going on (17 mm and
+    # 24 mm off; 19 mm before the plans knew of hoisting at all).
+    error, sway, record = first_stop(to_m, 1.0, start_s, overlap=False)
+    assert abs(error) <= 0.01 and sway <= 0.02
+    assert record.metrics.settled and record.metrics.position_error_m <= 0.01
+
+
 @pytest.mark.parametrize('to_m, speed_mps, start_s', [
     pytest.param(7.0, 1.0, 18.2, marks=pytest.mark.xfail(strict=True, reason=(
         'the hoist stops 1.2 s into the braking, which planned for it going on: the '
-        'first stop lands 56 mm off with 54 mm of sway (the regulator brings it in)'))),
+        'first stop lands 56 mm off with 58 mm of sway (the regulator brings it in)'))),
     pytest.param(13.0, 1.0, 20.7, marks=pytest.mark.xfail(strict=True, reason=(
-        'lowering begins half way through the braking: the first stop lands 63 mm off '
-        'with 42 mm of sway (the regulator brings it in)')))])
+        'lowering begins half way through the braking: the first stop lands 59 mm off '
+        'with 22 mm of sway (the regulator brings it in)')))])
 def test_a_hoist_that_starts_or_stops_within_the_braking_lands_within_ten_millimetres(
         to_m, speed_mps, start_s):
     error, sway, record = first_stop(to_m, speed_mps, start_s)

@@ -285,15 +285,38 @@ class CableLengthFilter:
     """
     Alpha-beta tracker of the cable length (m) and hoisting speed (m/s).
 
-    The suspension-length sensor is noisy and the law needs dL/dt for the observer; a
-    tracker with a fixed time constant gives both without a differentiator's noise.
+    The suspension-length sensor is noisy and the law needs dL/dt for the observer and
+    the braking plan; a tracker with a fixed time constant gives both without a
+    differentiator's noise, but a hoist that starts or stops changes the rate at once,
+    and the tracker takes about a second to follow (the braking planned meanwhile for a
+    hoist that had stopped).  So it detects the manoeuvre, as target trackers do: two
+    innovations in a row of one sign beyond :data:`MANOEUVRE_SIGMAS` times their own
+    running deviation (learned while nothing happens, at least :data:`MIN_SIGMA_M`; the
+    first :data:`WARM_UP` only teach it) make
+    the time constant :data:`MANOEUVRE_FACTOR` times shorter for the next ``tc`` seconds
+    (for 100 Hz readings with 5 mm of noise, the rate is within 0.05 m/s of a stopped
+    hoist's 0.4 s after it stopped, against 1.4 s).
     """
+
+    #: Innovations beyond this many deviations, twice running, are a manoeuvre.
+    MANOEUVRE_SIGMAS = 4.0
+    #: The time constant is this many times shorter while the manoeuvre is followed.
+    MANOEUVRE_FACTOR = 4.0
+    #: Floor of the innovations' deviation, m (a sensor better than this is not assumed).
+    MIN_SIGMA_M = 0.001
+    #: Innovations whose mean square is the deviation's first estimate (none is judged).
+    WARM_UP = 8
 
     def __init__(self, time_constant_s: float = 0.3):
         self.tc = time_constant_s
         self.length = math.nan
         self.rate = 0.0
         self.t = math.nan
+        self._variance = math.nan   # of the innovations while nothing happens, m^2
+        self._innovations = 0
+        self._last_sign = 0.0       # sign of the last innovation beyond the threshold
+        self._fast_until = -math.inf
+        self.manoeuvres = 0
 
     def update(self, measured_m: float, t: float) -> Tuple[float, float]:
         """Fold in a reading taken at time t (s); return (L m, dL/dt m/s) at t."""
@@ -304,15 +327,39 @@ class CableLengthFilter:
         if dt <= 0.0:
             return self.length, self.rate
         pred = self.length + self.rate * dt
+        err = measured_m - pred
+        tc = self.tc / self.MANOEUVRE_FACTOR if t < self._fast_until else self.tc
+        if self._manoeuvre(err):
+            tc = self.tc / self.MANOEUVRE_FACTOR
+            self._fast_until = t + self.tc
+            self.manoeuvres += 1
         # Critically damped second-order tracker with natural frequency 1/tc.
-        w = 1.0 / self.tc
+        w = 1.0 / tc
         alpha = min(1.0, 2.0 * w * dt)
         beta = min(1.0, (w * dt) ** 2)
-        err = measured_m - pred
         self.length = pred + alpha * err
         self.rate = self.rate + beta * err / dt
         self.t = t
         return self.length, self.rate
+
+    def _manoeuvre(self, err: float) -> bool:
+        """Return whether this innovation, with the last, says the hoist changed speed."""
+        self._innovations += 1
+        if self._innovations <= self.WARM_UP:
+            # The deviation's first estimate: the mean square of the first innovations.
+            previous = 0.0 if math.isnan(self._variance) else self._variance
+            self._variance = previous + (err * err - previous) / self._innovations
+            return False
+        sigma = max(math.sqrt(self._variance), self.MIN_SIGMA_M)
+        if abs(err) <= self.MANOEUVRE_SIGMAS * sigma:
+            self._last_sign = 0.0
+            # The deviation is learned from the quiet innovations only (about 50 of them).
+            self._variance += 0.02 * (err * err - self._variance)
+            return False
+        sign = math.copysign(1.0, err)
+        second = sign == self._last_sign
+        self._last_sign = 0.0 if second else sign
+        return second
 
     def at(self, t: float) -> float:
         """Return the length carried forward to time t (s), m."""
