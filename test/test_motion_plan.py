@@ -283,9 +283,14 @@ def assert_settled(metrics):
 
 @pytest.mark.parametrize('distance, cable_m, v_max', [
     (3.0, 5.0, 1.0),
+    # These four took 0.17-0.21 s too long: each sample's sway estimate was held against
+    # the plan, and its noise (spikes of 6-8 mm on a 20 m cable) re-planned the motion
+    # from a noisy state; the drift is now judged on errors averaged over 0.1 s.
+    (3.0, 20.0, 1.0), (8.0, 20.0, 1.0), (1.0, 10.0, 0.5), (8.0, 10.0, 2.0),
     pytest.param(1.0, 20.0, 1.0, marks=pytest.mark.xfail(strict=True, reason=(
-        'minimum_time takes 4.71 s against T* 4.38 s (+0.33 s, limit 0.10 s) on 1 m with '
-        'a 20 m cable'))),
+        'minimum_time takes 4.49 s against T* 4.37 s (+0.12 s, limit 0.10 s) on 1 m with '
+        'a 20 m cable from the rail end: the plan swings back to 0 m, where the rail guard '
+        'stops it (from mid-rail 4.47 s: the plan begins after 0.3 s at Vmax)'))),
 ])
 def test_minimum_time_is_within_two_percent_or_a_tenth_of_a_second_of_t_star(
         distance, cable_m, v_max):

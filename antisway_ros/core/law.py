@@ -93,6 +93,10 @@ REPLAN_MIN_REMAINING_S = 1.0
 #: correcting a small miss late in a move with a whole new manoeuvre only chases the
 #: noise.
 REPLAN_MAX_DELAY_S = 0.3
+#: The drift is judged on the errors averaged over this time constant, s: the sway
+#: estimate's own noise (its rate part; 2-5 mm with spikes of 6-7 mm on a 20 m cable)
+#: re-planned from single samples, each plan from a noisy state 0.1-0.2 s longer.
+REPLAN_FILTER_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -746,10 +750,21 @@ class AntiSwayController:
             # estimate sees of the hook's quick swing is mostly its noise.
             eta, rate = pm.modal(np.asarray(z) - motion.plan.pendulum_state_at(
                 t - motion.t0_s))
-            sway_error = abs(pm.loads[0]) * math.hypot(eta[0], rate[0] / omega)
+            deviation = abs(pm.loads[0]) * complex(eta[0], rate[0] / omega)
         else:
             sway = complex(pm.sway_m(z), pm.sway_rate_mps(z) / omega)
-            sway_error = abs(sway - motion.sway_state_at(t, omega))
+            deviation = sway - motion.sway_state_at(t, omega)
+        # Averaged over REPLAN_FILTER_S (from this plan's start: a new plan's errors
+        # start afresh); a drift from the model grows for longer than that.
+        last = move.extra.get('drift_filter')
+        if last is None or last[0] != motion.t0_s:
+            averaged = (error, deviation)
+        else:
+            gain = min(1.0, max(t - last[1], 0.0) / REPLAN_FILTER_S)
+            averaged = (last[2] + gain * (error - last[2]),
+                        last[3] + gain * (deviation - last[3]))
+        move.extra['drift_filter'] = (motion.t0_s, t) + averaged
+        error, sway_error = averaged[0], abs(averaged[1])
         scale = move.extra.get('tolerance', 1.0)
         sway_limit = REPLAN_SWAY_RIGGED_M if pm.rigged else REPLAN_SWAY_M
         ratio = max(abs(error) / REPLAN_POSITION_M, sway_error / sway_limit)
