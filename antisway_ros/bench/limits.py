@@ -60,6 +60,8 @@ ISSUE_SOLVER_T_STAR = {(20.0, 10.0, 1.0): 22.44, (8.0, 20.0, 1.0): 8.90,
                        (1.0, 20.0, 1.0): 4.37, (20.0, 10.0, 2.0): 12.05}
 #: The cable length of the transfer-time plot, m.
 PLOT_CABLE_M = 10.0
+#: Distance of every move's start from the rail's lower end, m (the rail is [0, 100] m).
+START_FROM_RAIL_M = 10.0
 #: Strategies run on every move: (key, controller overrides).
 _RUNS = ('minimum_time', 'three_phase', 'zv')
 
@@ -95,7 +97,10 @@ def _scenario(base: dict, case, strategy: str, max_sway_m: float = math.inf) -> 
     plant['cable_length_m'] = cable
     plant.setdefault('drive', {}).update(DRIVE)
     plant['drive']['velocity_limit_mps'] = max(2.5, 1.25 * v_max)
-    start = plant.get('trolley_position_m', 0.0)
+    # T* is the limit in free space: a move starting at the rail's end would meet it
+    # when its motion swings back behind the start (1 m on a 20 m cable does).
+    plant['trolley_position_m'] = plant.get('trolley_position_m', 0.0) + START_FROM_RAIL_M
+    start = plant['trolley_position_m']
     data['targets'] = [{'time_s': 0.5, 'position_m': start + distance}]
     data['controller'] = {**data.get('controller', {}), 'v_max_mps': v_max}
     if strategy != 'zv':

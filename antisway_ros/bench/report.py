@@ -595,7 +595,9 @@ def _limits(lim: dict, plot_dir: str, plots: Dict[str, List[str]]) -> List[str]:
         'bound of the continuous optimum within about a grid step); the proven lower bound '
         "(`rest_to_rest_lower_bound`) is in the JSON (`lower_bound_s`). Where issue 11's "
         'independent solver gave a value it is shown as a check. The runs are closed loop on '
-        'the nonlinear simulator with sensor noise (seed 1): the law with `strategy: '
+        'the nonlinear simulator with sensor noise (seed 1), each move starting 10 m from '
+        "the rail's end (T\\* is the free-space limit: a move swinging back behind its "
+        'start must not meet the rail): the law with `strategy: '
         'minimum_time`, `max_sway_m: inf`; with `strategy: three_phase` (whose peak sway '
         'amplitude after the target is the next column); with `minimum_time` and '
         '`max_sway_m` = that peak; the ZV shaper. The three-phase time D/Vmax + 2.0215 τ0 is '
