@@ -109,6 +109,16 @@ def test_best_final_switch_finds_the_instant_on_the_last_arc():
     assert residual == pytest.approx(0.0, abs=1e-9)
 
 
+def drive_corners(drive, state, level, tau):
+    """Return 0, the ramp generator's corners within (0, tau) and tau (phase units)."""
+    corners, t0 = [0.0], 0.0
+    for piece, *_ in drive.pieces(state[0], state[1], level)[:-1]:
+        t0 += piece
+        if t0 < tau:
+            corners.append(t0)
+    return corners + [tau]
+
+
 @pytest.mark.parametrize('drive', [Drive(3.0, math.inf, 0.05), Drive(1.5, math.inf, 1.0),
                                    Drive(3.0, 2.0, 0.3), Drive(2.0, math.inf, 0.5)])
 def test_the_nonlinear_check_matches_an_independent_integration(drive):
@@ -139,12 +149,7 @@ def test_the_nonlinear_check_matches_an_independent_integration(drive):
             return [v[1], -k * a * math.cos(v[0]) - math.sin(v[0]), v[3], -k * a - v[2]]
 
         # Split at the ramp generator's corners, where the acceleration has kinks.
-        corners, t0 = [0.0], 0.0
-        for piece, *_ in drive.pieces(state[0], state[1], level)[:-1]:
-            t0 += piece
-            if t0 < tau:
-                corners.append(t0)
-        corners.append(tau)
+        corners = drive_corners(drive, state, level, tau)
         for a, b in zip(corners, corners[1:]):
             if b > a:
                 y = solve_ivp(rhs, (a, b), y, rtol=1e-11, atol=1e-12).y[:, -1]
@@ -193,12 +198,7 @@ def test_the_check_of_a_plan_while_hoisting_matches_the_variable_length_pendulum
             return [v[1], (-a * math.cos(v[0]) - g * math.sin(v[0]) - 2.0 * big_rate * v[1])
                     / big, v[3], (-a - g * v[2]) / length]
 
-        corners, t0 = [0.0], 0.0
-        for piece, *_ in drive.pieces(state[0], state[1], level)[:-1]:
-            t0 += piece
-            if t0 < tau:
-                corners.append(t0)
-        corners.append(tau)
+        corners = drive_corners(drive, state, level, tau)
         # Split at the drive's corners and where the cable reaches its limit.
         limit = (low_m - 10.5) / rate_mps / tau0
         times = sorted([start + c for c in corners]
