@@ -244,11 +244,12 @@ def test_on_the_ideal_drive_t_star_is_at_most_the_three_phase_time(distance, cab
 
 
 # -- the law, planned, in closed loop ----------------------------------------------------
-def scenario(distance, cable_m, v_max, duration_s, **controller):
+def scenario(distance, cable_m, v_max, duration_s, start_m=0.0, **controller):
     return Scenario.from_dict({
         'duration_s': duration_s, 'seed': 1,
-        'targets': [{'time_s': 0.5, 'position_m': distance}],
-        'plant': {'cable_length_m': cable_m, 'drive': {'velocity_limit_mps': 2.5}},
+        'targets': [{'time_s': 0.5, 'position_m': start_m + distance}],
+        'plant': {'cable_length_m': cable_m, 'drive': {'velocity_limit_mps': 2.5},
+                  'trolley_position_m': start_m},
         'controller': {'v_max_mps': v_max, **controller}})
 
 
@@ -259,10 +260,10 @@ def peak_amplitude(series):
 
 
 @functools.lru_cache(maxsize=None)
-def law_run(distance, cable_m, v_max, strategy, max_sway_m=math.inf):
+def law_run(distance, cable_m, v_max, strategy, max_sway_m=math.inf, start_m=0.0):
     """Return (record, planning_in_step_s per step) of the law's run (cached)."""
     s = scenario(distance, cable_m, v_max, t_star(distance, cable_m, v_max) + 8.0,
-                 strategy=strategy, max_sway_m=max_sway_m)
+                 start_m, strategy=strategy, max_sway_m=max_sway_m)
     law = AntiSwayController(s.controller)
     inline = []
     record = run_scenario_with(s, law, lambda t, state, out: inline.append(
@@ -288,9 +289,9 @@ def assert_settled(metrics):
     # from a noisy state; the drift is now judged on errors averaged over 0.1 s.
     (3.0, 20.0, 1.0), (8.0, 20.0, 1.0), (1.0, 10.0, 0.5), (8.0, 10.0, 2.0),
     pytest.param(1.0, 20.0, 1.0, marks=pytest.mark.xfail(strict=True, reason=(
-        'minimum_time takes 4.49 s against T* 4.37 s (+0.12 s, limit 0.10 s) on 1 m with '
-        'a 20 m cable from the rail end: the plan swings back to 0 m, where the rail guard '
-        'stops it (from mid-rail 4.47 s: the plan begins after 0.3 s at Vmax)'))),
+        'minimum_time takes 4.64 s against T* 4.38 s (+0.26 s, limit 0.10 s) on 1 m with '
+        'a 20 m cable from the rail end: the plan swings back to the end at 0 m, where the '
+        'rail guard stops it (from mid-rail it is 4.37 s)'))),
 ])
 def test_minimum_time_is_within_two_percent_or_a_tenth_of_a_second_of_t_star(
         distance, cable_m, v_max):
@@ -301,6 +302,16 @@ def test_minimum_time_is_within_two_percent_or_a_tenth_of_a_second_of_t_star(
     # T* is the least time of any motion on this drive: the closed loop cannot beat it
     # by more than the settle tolerances allow it to stop early.
     assert record.metrics.transfer_time_s >= limit - 0.2
+
+
+def test_a_short_move_on_a_long_cable_begins_as_its_minimum_time_motion():
+    # 1 m on a 20 m cable, mid-rail: while the first plan was made the law held the
+    # three phases' level for so short a move (0.36 m/s), and the plan from there took
+    # 4.47 s against T* 4.38 s (0.09 s lost); the optimum begins at Vmax, and so does
+    # the law now.
+    record, _ = law_run(1.0, 20.0, 1.0, 'minimum_time', start_m=10.0)
+    assert_settled(record.metrics)
+    assert record.metrics.transfer_time_s <= t_star(1.0, 20.0, 1.0) + 0.05
 
 
 @pytest.mark.parametrize('distance, cable_m, v_max', [(3.0, 5.0, 1.0)])

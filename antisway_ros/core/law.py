@@ -605,12 +605,12 @@ class AntiSwayController:
                 return self._follow_plan(move, est, t)
         if (move.extra.get('planned') and not move.extra.get('fallback')
                 and mode is Mode.START and not move.stop_only):
-            # Until the first plan is there: the move's level toward the target (how
-            # every minimum-time motion begins), a state the plan can start from; a
-            # move shorter than that would travel meanwhile waits at rest.
-            travel = move.level_mps * self._planner.delay_s()
-            far = abs(move.target_m - est.position_m) > travel
-            self._level = move.direction * move.level_mps if far else 0.0
+            # Until the first plan is there: toward the target at the speed the plan will
+            # begin with, a state the plan can start from; a move shorter than that
+            # would travel meanwhile waits at rest.
+            speed = self._hand_over_speed(move, est)
+            far = abs(move.target_m - est.position_m) > speed * self._planner.delay_s()
+            self._level = move.direction * speed if far else 0.0
             out = ControlOutput(self._level, Mode.START, target_position_m=move.target_m,
                                 velocity_level_mps=move.level_mps)
         else:
@@ -625,6 +625,22 @@ class AntiSwayController:
         return out
 
     # -- planned motion ----------------------------------------------------------------
+    def _hand_over_speed(self, move: Move, est: Estimate) -> float:
+        """
+        Return the speed, m/s, to hold toward the target while the first plan is made.
+
+        Every minimum-time motion begins with the drive's full step toward the target:
+        Vmax, or under a sway limit the speed whose step sways the load by about that
+        much (a step c sways a pendulum by c / omega0), at least the three phases'
+        level.  (The three phases' level for a short move, 0.36 m/s for 1 m on a 20 m
+        cable, made the plan from there 0.12 s longer than T*.)
+        """
+        cfg = self._config
+        if math.isinf(cfg.max_sway_m):
+            return cfg.v_max_mps
+        omega = est.pendulum.omegas[0]
+        return min(cfg.v_max_mps, max(move.level_mps, cfg.max_sway_m * omega))
+
     def _plans_move(self, est: Estimate) -> bool:
         """
         Return True if a move is planned as a minimum-time motion.
