@@ -93,9 +93,10 @@ REPLAN_MIN_REMAINING_S = 1.0
 #: correcting a small miss late in a move with a whole new manoeuvre only chases the
 #: noise.
 REPLAN_MAX_DELAY_S = 0.3
-#: The drift is judged on the errors averaged over this time constant, s: the sway
-#: estimate's own noise (its rate part; 2-5 mm with spikes of 6-7 mm on a 20 m cable)
-#: re-planned from single samples, each plan from a noisy state 0.1-0.2 s longer.
+#: A single pendulum's drift is judged on the errors averaged over this time
+#: constant, s: the sway estimate's own noise (its rate part; 2-5 mm with spikes of
+#: 6-8 mm on a 20 m cable) re-planned from single samples, each plan from a noisy state
+#: 0.1-0.2 s longer.
 REPLAN_FILTER_S = 0.1
 
 
@@ -771,9 +772,12 @@ class AntiSwayController:
             sway = complex(pm.sway_m(z), pm.sway_rate_mps(z) / omega)
             deviation = sway - motion.sway_state_at(t, omega)
         # Averaged over REPLAN_FILTER_S (from this plan's start: a new plan's errors
-        # start afresh); a drift from the model grows for longer than that.
+        # start afresh); a drift from the model grows for longer than that.  A rigged
+        # load's slow mode is judged sample by sample against its own wider limit, set
+        # above its estimate's noise: averaged, its drift was left to the regulator
+        # (1-4 s slower on the benchmark's riggings).
         last = move.extra.get('drift_filter')
-        if last is None or last[0] != motion.t0_s:
+        if last is None or last[0] != motion.t0_s or pm.rigged:
             averaged = (error, deviation)
         else:
             gain = min(1.0, max(t - last[1], 0.0) / REPLAN_FILTER_S)
