@@ -177,3 +177,47 @@ def test_a_slow_drives_braking_solves_its_two_switch_plan_a_stage_a_step(monkeyp
     record = run_scenario(s, law)
     assert_settled_and_honest(record, 20.0)
     assert len(braking) > 100 and max(braking) <= 2
+
+
+def test_a_braking_while_hoisting_bounds_the_two_switch_work_of_a_step(monkeypatch):
+    # Hoisting 10 -> 4 m at 1 m/s from 17.5 s, through the braking (the benchmark's
+    # case): where no two-switch plan exists a cold Newton solve ran its 40 evaluations
+    # in one step, beside the last switch's search (2.5 ms).  Counted, not timed: the
+    # plan evaluations of a braking step, two stages of 12 at most (it was 42).
+    evaluations = [0]
+    original = PhasePlane.run
+
+    def counted(self, *args, **kwargs):
+        evaluations[0] += 1
+        return original(self, *args, **kwargs)
+    monkeypatch.setattr(PhasePlane, 'run', counted)
+    s = scenario({'drive': {'velocity_limit_mps': 2.5}, 'cable_length_m': 10.0,
+                  'hoist': [{'start_s': 17.5, 'to_m': 4.0, 'speed_mps': 1.0}]},
+                 {}, 20.0, 34.0)
+    law = AntiSwayController(s.controller)
+    braking = []
+    step = law.step
+
+    def counting_step(measurements, t):
+        before = evaluations[0]
+        out = step(measurements, t)
+        if out.mode.value == 'braking':
+            braking.append(evaluations[0] - before)
+        return out
+    law.step = counting_step
+    record = run_scenario(s, law)
+    assert_settled_and_honest(record, 20.0)
+    assert len(braking) > 100 and max(braking) <= 24
+
+
+@pytest.mark.parametrize('length_m, ratio', [(1.5, 5.0), (3.0, 10.0)])
+def test_a_rigged_loads_planned_move_corrects_its_drift_in_time(length_m, ratio):
+    # Hook + load, rigging configured: the plan's drift in the slow mode is judged
+    # sample by sample.  Averaged like a single pendulum's (against noise that is not
+    # there), the drift was left to the regulator: 25.8 s on both, where re-planning
+    # lands them within 10 % of the three-phase time 22.04 s (24.1 s and 21.8 s).
+    s = scenario({'rigging': {'length_m': length_m, 'mass_ratio': ratio}},
+                 {'rigging_length_m': length_m, 'rigging_mass_ratio': ratio}, 20.0, 50.0)
+    record = run_scenario(s)
+    assert_settled_and_honest(record, 20.0)
+    assert record.metrics.transfer_time_s <= 1.1 * 22.04

@@ -69,6 +69,13 @@ _NONLINEAR_TAIL_STEPS = 8
 _NONLINEAR_TAIL_STEP = 0.35
 #: Most evaluations of one Newton solve of a two-switch plan.
 _NEWTON_EVALUATIONS = 40
+#: A staged Newton solve yields after this many evaluations (a stage's cost bound).
+NEWTON_STAGE = 12
+#: Most halvings of one Newton step: a direction that lowers the residual only in
+#: steps 256 times shorter leads nowhere (over the 70 benchmark cases, every solve
+#: that converged halved a step at most 7 times; those that failed mostly more, and
+#: ran on to the 40 evaluations: 2.5 ms of a braking step while hoisting).
+_NEWTON_HALVINGS = 7
 
 
 def finish(stages):
@@ -306,8 +313,7 @@ class PhasePlane:
         """
         drive, k, lag = self.drive, self.sway_scale, self.drive.lag
         # A constant length (no hoisting) has constant coefficients: no call per stage.
-        steady = self.hoist.at(0.0) if self.hoist.rate == 0.0 else None
-        pendulum = self.hoist.at
+        hoist = self.hoist
         if tau <= 0.0:
             return state
         knots, t = [0.0], 0.0
@@ -331,6 +337,12 @@ class PhasePlane:
         # - 2 lambda' / lambda theta'.
         y0, y1, y2, y3 = y
         for a, b in zip(knots, knots[1:]):
+            # The length is linear in a piece, or held at a limit (a corner between):
+            # constant coefficients then, as without hoisting.
+            middle = elapsed + 0.5 * (a + b)
+            steady = (hoist.at(middle) if not hoist.low < hoist.ratio_at(middle) < hoist.high
+                      or hoist.rate == 0.0 else None)
+            base, rate2 = hoist.ratio + hoist.rate * elapsed, 2.0 * hoist.rate
             n = max(1, math.ceil((b - a) / _NONLINEAR_STEP))
             if b == knots[-1]:
                 n = min(n, max(_NONLINEAR_TAIL_STEPS, math.ceil((b - a) / _NONLINEAR_TAIL_STEP)))
@@ -341,9 +353,11 @@ class PhasePlane:
                 # Inside a piece: the one-sided acceleration at its edges.
                 a0, am, a1 = accel(t0 + 1e-9), accel(t0 + 0.5 * h), accel(t0 + h - 1e-9)
                 if steady is None:
-                    (i0, c0), (im, cm), (i1, c1) = (pendulum(elapsed + t0 + 1e-9),
-                                                    pendulum(elapsed + t0 + half),
-                                                    pendulum(elapsed + t0 + h - 1e-9))
+                    # 1 / lambda and 2 lambda' / lambda at the stage times.
+                    lam = base + hoist.rate * t0
+                    i0, im, i1 = 1.0 / lam, 1.0 / (lam + hoist.rate * half), 1.0 / (
+                        lam + hoist.rate * h)
+                    c0, cm, c1 = rate2 * i0, rate2 * im, rate2 * i1
                 else:
                     (i0, c0), (im, cm), (i1, c1) = steady, steady, steady
                 p1, q1 = y1, (-k * a0 * cos(y0) - sin(y0)) * i0 - c0 * y1
@@ -392,31 +406,36 @@ class PhasePlane:
         """
         Solve :meth:`two_switch_plan` in stages: a generator that returns the plan.
 
-        It yields between its costly parts (each Newton solve, the grid), so that a
-        caller with time to spare in several samples can spread one solve over them
-        (:func:`finish` runs it at once).
+        It yields between its costly parts (every :data:`NEWTON_STAGE` evaluations of a
+        Newton solve or of the grid, after each failed solve), so that a caller with
+        time to spare in several samples can spread one solve over them (:func:`finish`
+        runs it at once).
         """
         tried = []
         for seed in (guess, self._settled_guess(s, second, final, target)):
             if seed is not None:
                 tried.append(seed)
-                plan = self._newton(s, second, final, seed, max_first, target)
+                plan = yield from self._newton(s, second, final, seed, max_first, target)
                 if plan is not None:
                     return plan
                 yield
-        seed = self._grid_guess(s, second, final, max_first, target)
+        seed = yield from self._grid_guess(s, second, final, max_first, target)
         if any(abs(seed[0] - t[0]) + abs(seed[1] - t[1]) < 1e-6 for t in tried):
             return None
         yield
-        return self._newton(s, second, final, seed, max_first, target)
+        return (yield from self._newton(s, second, final, seed, max_first, target))
 
     def _newton(self, s: PhaseState, second: float, final: float, seed: Tuple[float, float],
-                max_first: float, target: complex = 0j) -> Optional[Tuple[float, float]]:
+                max_first: float, target: complex = 0j):
+        """Solve for the two switch times from ``seed`` (a generator, see above)."""
         x0, x1 = seed
         levels = (s.level, second)
         f = self.run(s, levels, (x0, x1), final).zc - target
-        evaluations = 1
+        evaluations, stage_end = 1, NEWTON_STAGE
         while abs(f) >= 1e-11 and evaluations < _NEWTON_EVALUATIONS:
+            if evaluations >= stage_end:
+                stage_end += NEWTON_STAGE
+                yield
             eps = 1e-6
             f1 = self.run(s, levels, (x0 + eps, x1), final).zc - target
             f2 = self.run(s, levels, (x0, x1 + eps), final).zc - target
@@ -431,7 +450,8 @@ class PhasePlane:
             # Damped: no step longer than a quarter period, and halved until the residual
             # falls (a full step can jump to another branch of the plan, a longer one).
             scale = min(1.0, 0.8 / max(abs(dx0), abs(dx1), 1e-300))
-            while evaluations < _NEWTON_EVALUATIONS:
+            halvings = 0
+            while evaluations < _NEWTON_EVALUATIONS and halvings <= _NEWTON_HALVINGS:
                 y0, y1 = x0 - scale * dx0, x1 - scale * dx1
                 g = self.run(s, levels, (y0, y1), final).zc - target
                 evaluations += 1
@@ -439,6 +459,7 @@ class PhasePlane:
                     x0, x1, f = y0, y1, g
                     break
                 scale *= 0.5
+                halvings += 1
             else:
                 break
         if abs(f) > 1e-8 or not (-0.05 <= x0 <= max_first) or not (
@@ -479,12 +500,14 @@ class PhasePlane:
         return best
 
     def _grid_guess(self, s: PhaseState, second: float, final: float,
-                    max_first: float, target: complex = 0j) -> Tuple[float, float]:
-        """Return the best point of a coarse grid over tau1 and tau2."""
+                    max_first: float, target: complex = 0j):
+        """Return the best point of a coarse grid over tau1 and tau2 (a generator)."""
         best = None
         span1 = min(max_first, TWO_PI + self.settle_time(s))
         span2 = self.longest_arc()
         for i in range(8):
+            if i and i % 3 == 0:
+                yield   # a stage: 12 of the grid's 32 evaluations
             t1 = span1 * i / 8
             for k in range(1, 5):
                 t2 = span2 * k / 5

@@ -68,6 +68,14 @@ FINAL_SWITCH_RADIUS = 0.25
 #: two-switch plan always ends: 25-40 residual evaluations a sample saved).
 FAR_FACTOR = 2.0
 FAR_RESCAN = 4
+#: A two-switch solve that found no plan at all (warm start, settled-drive guess and
+#: grid) is begun again only this many samples later on the same arc: where none
+#: exists (late in a braking whose pendulum the hoist changed), each sample's failing
+#: Newton solves cost up to 2.5 ms.
+NO_PLAN_RETRY = 4
+#: Stages of a plan from rest solved in an idle sample (:meth:`ThreePhase.prepare`):
+#: up to 3 x 12 Newton or grid evaluations, the sample's only work.
+PREPARE_STAGES = 3
 
 
 #: Relative spacing of the drives whose plans from rest are solved (log scale).
@@ -178,9 +186,9 @@ class ThreePhase:
 
         For a sample with nothing else to do (no move): a move's first sample asks for
         the start's plan, the nominal braking and a whole move's travel, which on a slow
-        S-curve drive cost milliseconds together.  One stage of one of them per sample
-        (a Newton solve or a grid search at most), for the drive and cable length as
-        they are, so that a target finds them solved.
+        S-curve drive cost milliseconds together.  :data:`PREPARE_STAGES` stages of one
+        of them per sample, for the drive and cable length as they are, so that a target
+        finds them solved.
         """
         if self._preparing is None:
             _, plane = self.units(est, self.config.v_max_mps)
@@ -195,7 +203,8 @@ class ThreePhase:
                 return
         key, stages = self._preparing
         try:
-            next(stages)
+            for _ in range(PREPARE_STAGES):
+                next(stages)
         except StopIteration as done:
             self._preparing = None
             self._remember(key, done.value)
@@ -467,25 +476,31 @@ class ThreePhase:
         """
         Return the two-switch plan from this state (through -level, then ``final``), or None.
 
-        Warm-started by the last sample's plan, it is one Newton solve.  When that fails,
-        the rest of the solve (the settled-drive guess, the grid) takes a stage a sample
-        (:meth:`~antisway_ros.core.planner.PhasePlane.two_switch_stages`), none more in a
-        sample that has had its costly job: on a slow drive (a 1 s lag) the whole solve
-        was 2-3 ms in one step.  It goes on from the state of the sample it began in: the
+        Warm-started by the last sample's plan, it is one Newton solve of a few
+        evaluations.  When that fails, the rest of the solve (the settled-drive guess,
+        the grid) goes on in stages (:meth:`~antisway_ros.core.planner.PhasePlane.
+        two_switch_stages`: at most :data:`~antisway_ros.core.planner.NEWTON_STAGE`
+        evaluations each), two a sample, one in a sample that has had its costly job: on
+        a slow drive (a 1 s lag) the whole solve was 2-3 ms in one step; while hoisting
+        in the braking, a cold Newton beside the last switch's search, 2.5 ms.  A solve that found no plan at all is begun again
+        :data:`NO_PLAN_RETRY` samples later.  It goes on from the state of the sample it began in: the
         current arc is held meanwhile, so that state's plan, less the samples spent, is
         the plan now (None while it runs, or if its first switch has passed).
         """
         key = (st.level, final)
         sample = move.extra.get('samples', 0)   # counted once per sample by the law
         pending = move.extra.pop('two_switch', None)
+        failed = move.extra.get('no_two_switch')
         if pending is not None and pending[0] == key:
             _, stages, began = pending
-            stages_left = 1
+            stages_left = 2
+        elif failed is not None and failed[0] == key and sample - failed[1] < NO_PLAN_RETRY:
+            return None
         else:
             stages = plane.two_switch_stages(st, -st.level, final, guess=move.plan,
                                              target=target)
             began = sample
-            stages_left = 2   # the warm start, and one more if it failed
+            stages_left = 3   # the warm start, and more if it failed
         if move.extra.get('busy_at') == sample:
             stages_left = min(stages_left, 1)
         while True:
@@ -499,7 +514,10 @@ class ThreePhase:
                 move.extra['two_switch'] = (key, stages, began)
                 return None
         spent = sample - began   # samples since the state it was solved from
-        if plan is None or spent == 0:
+        if plan is None:
+            move.extra['no_two_switch'] = (key, sample)
+            return None
+        if spent == 0:
             return plan
         first = plan[0] - spent * step
         return (first, plan[1]) if first >= -0.05 else None
