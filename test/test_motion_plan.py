@@ -288,6 +288,9 @@ def assert_settled(metrics):
     # the plan, and its noise (spikes of 6-8 mm on a 20 m cable) re-planned the motion
     # from a noisy state; the drift is now judged on errors averaged over 0.1 s.
     (3.0, 20.0, 1.0), (8.0, 20.0, 1.0), (1.0, 10.0, 0.5), (8.0, 10.0, 2.0),
+    # At 2 m/s on a 10 m cable the plan aimed once at minus its non-linear miss still
+    # missed by 15 mm (the landing's regulator: 12.86 s against T* 12.05 s).
+    (20.0, 10.0, 2.0),
     pytest.param(1.0, 20.0, 1.0, marks=pytest.mark.xfail(strict=True, reason=(
         'minimum_time takes 4.64 s against T* 4.38 s (+0.26 s, limit 0.10 s) on 1 m with '
         'a 20 m cable from the rail end: the plan swings back to the end at 0 m, where the '
@@ -314,7 +317,11 @@ def test_a_short_move_on_a_long_cable_begins_as_its_minimum_time_motion():
     assert record.metrics.transfer_time_s <= t_star(1.0, 20.0, 1.0) + 0.05
 
 
-@pytest.mark.parametrize('distance, cable_m, v_max', [(3.0, 5.0, 1.0)])
+# 1 m on a 20 m cable and 1 m at 2 m/s: holding the speed whose step sways the load by
+# the whole limit while the first plan was made left no plan inside it (7.8 s and 5.9 s
+# against the three phases' 5.9 s and 4.2 s).
+@pytest.mark.parametrize('distance, cable_m, v_max', [(3.0, 5.0, 1.0), (1.0, 20.0, 1.0),
+                                                      (1.0, 10.0, 2.0)])
 def test_under_the_three_phase_peak_minimum_time_is_never_slower(distance, cable_m, v_max):
     three, _ = law_run(distance, cable_m, v_max, 'three_phase')
     assert_settled(three.metrics)

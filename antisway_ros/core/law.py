@@ -98,6 +98,9 @@ REPLAN_MAX_DELAY_S = 0.3
 #: 6-8 mm on a 20 m cable) re-planned from single samples, each plan from a noisy state
 #: 0.1-0.2 s longer.
 REPLAN_FILTER_S = 0.1
+#: Under a sway limit the speed held while the first plan is made sways the load by at
+#: most this fraction of the limit.
+HAND_OVER_SWAY = 0.5
 
 
 @dataclass(frozen=True)
@@ -631,16 +634,18 @@ class AntiSwayController:
         Return the speed, m/s, to hold toward the target while the first plan is made.
 
         Every minimum-time motion begins with the drive's full step toward the target:
-        Vmax, or under a sway limit the speed whose step sways the load by about that
-        much (a step c sways a pendulum by c / omega0), at least the three phases'
-        level.  (The three phases' level for a short move, 0.36 m/s for 1 m on a 20 m
-        cable, made the plan from there 0.12 s longer than T*.)
+        Vmax; under a sway limit, at most the speed whose step sways the load by
+        :data:`HAND_OVER_SWAY` of it (a step c sways a pendulum by up to c / omega0: a
+        plan must start inside the limit, with room to keep it), at least the three
+        phases' level.  (The three phases' level for a short move, 0.36 m/s for 1 m on a
+        20 m cable, made the plan from there 0.09 s longer than T*; the speed whose step
+        sways the load by the whole limit left no plan inside it.)
         """
         cfg = self._config
         if math.isinf(cfg.max_sway_m):
             return cfg.v_max_mps
         omega = est.pendulum.omegas[0]
-        return min(cfg.v_max_mps, max(move.level_mps, cfg.max_sway_m * omega))
+        return min(cfg.v_max_mps, max(move.level_mps, HAND_OVER_SWAY * cfg.max_sway_m * omega))
 
     def _plans_move(self, est: Estimate) -> bool:
         """
