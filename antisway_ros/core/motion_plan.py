@@ -64,6 +64,10 @@ _PREDICTION_STEP_S = 0.002
 _BISECTIONS = 24
 #: Integration step of the non-linear pendulum along a plan, s (RK4).
 NONLINEAR_STEP_S = 0.01
+#: A plan's non-linear miss (sway amplitude at its end, m) worth another aimed pass ...
+NONLINEAR_MISS_M = 0.003
+#: ... of at most this many.
+NONLINEAR_PASSES = 3
 
 
 @dataclass(frozen=True)
@@ -295,9 +299,11 @@ def plan_motion(request: PlanRequest) -> MotionPlan:
 
     A single pendulum swings non-linearly: where the plan's own (linear) pendulum
     arrives at rest, the real one misses by what the non-linear model integrates along
-    the plan.  The plan is made again with the linear pendulum aimed at minus that miss
-    (one pass: the miss changes little with so small a change of the plan), and the
-    non-linear sway along it is the reference the law compares the estimate with.
+    the plan.  The plan is made again with the linear pendulum aimed at minus that miss,
+    and again while the miss left exceeds :data:`NONLINEAR_MISS_M` (at most
+    :data:`NONLINEAR_PASSES` passes: at 2 m/s on a 10 m cable one left 15 mm of the
+    53 mm); the non-linear sway along it is the reference the law compares the estimate
+    with.
     """
     started = time.perf_counter()
     start = predict_state(request)
@@ -316,13 +322,19 @@ def plan_motion(request: PlanRequest) -> MotionPlan:
     try:
         plan = solve()
         if block.size == 2 and math.isfinite(drive.accel) and plan.time_s > 0.0:
-            _, theta, rate = nonlinear_sway(plan, block, start.pendulum_state)
-            aimed = (-theta[-1], -rate[-1])
-            try:
-                plan = solve(aimed, plan.time_s)
-            except ParameterError:
-                aimed = ()  # (e.g. a sway limit the offset crosses): the linear plan
-            if aimed:
+            times, theta, rate = nonlinear_sway(plan, block, start.pendulum_state)
+            aimed = (0.0, 0.0)
+            omega = math.sqrt(-float(block.a_matrix[1, 0]))
+            length = abs(float(block.sway_row[0]))
+            for passes in range(NONLINEAR_PASSES):
+                if passes and length * math.hypot(theta[-1],
+                                                  rate[-1] / omega) <= NONLINEAR_MISS_M:
+                    break
+                aimed = (aimed[0] - theta[-1], aimed[1] - rate[-1])
+                try:
+                    plan = solve(aimed, plan.time_s)
+                except ParameterError:
+                    break  # (e.g. a sway limit the offset crosses): the plan before
                 times, theta, rate = nonlinear_sway(plan, block, start.pendulum_state)
                 z = np.vstack([theta, rate])
                 reference = (times, block.sway_row @ z, block.sway_rate_row @ z)
