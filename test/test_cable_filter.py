@@ -13,10 +13,9 @@
 # limitations under the License.
 """The cable-length tracker: a hoist that starts or stops is followed within a second."""
 
+from antisway_ros.core.estimator import CableLengthFilter
 import numpy as np
 import pytest
-
-from antisway_ros.core.estimator import CableLengthFilter
 
 
 def track(rate_hz, noise_m, seed, length):

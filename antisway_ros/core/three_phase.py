@@ -482,10 +482,11 @@ class ThreePhase:
         two_switch_stages`: at most :data:`~antisway_ros.core.planner.NEWTON_STAGE`
         evaluations each), two a sample, one in a sample that has had its costly job: on
         a slow drive (a 1 s lag) the whole solve was 2-3 ms in one step; while hoisting
-        in the braking, a cold Newton beside the last switch's search, 2.5 ms.  A solve that found no plan at all is begun again
-        :data:`NO_PLAN_RETRY` samples later.  It goes on from the state of the sample it began in: the
-        current arc is held meanwhile, so that state's plan, less the samples spent, is
-        the plan now (None while it runs, or if its first switch has passed).
+        in the braking, a cold Newton beside the last switch's search, 2.5 ms.  A solve
+        that found no plan at all is begun again :data:`NO_PLAN_RETRY` samples later.
+        It goes on from the state of the sample it began in: the current arc is held
+        meanwhile, so that state's plan, less the samples spent, is the plan now (None
+        while it runs, or if its first switch has passed).
         """
         key = (st.level, final)
         sample = move.extra.get('samples', 0)   # counted once per sample by the law
