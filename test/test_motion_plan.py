@@ -292,7 +292,7 @@ def assert_settled(metrics):
     # missed by 15 mm (the landing's regulator: 12.86 s against T* 12.05 s).
     (20.0, 10.0, 2.0),
     pytest.param(1.0, 20.0, 1.0, marks=pytest.mark.xfail(strict=True, reason=(
-        'minimum_time takes 4.64 s against T* 4.38 s (+0.26 s, limit 0.10 s) on 1 m with '
+        'minimum_time takes 4.67 s against T* 4.38 s (+0.29 s, limit 0.10 s) on 1 m with '
         'a 20 m cable from the rail end: the plan swings back to the end at 0 m, where the '
         'rail guard stops it (from mid-rail it is 4.37 s)'))),
 ])
