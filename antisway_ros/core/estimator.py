@@ -292,10 +292,10 @@ class CableLengthFilter:
     hoist that had stopped).  So it detects the manoeuvre, as target trackers do: two
     innovations in a row of one sign beyond :data:`MANOEUVRE_SIGMAS` times their own
     running deviation (learned while nothing happens, at least :data:`MIN_SIGMA_M`; the
-    first :data:`WARM_UP` only teach it) make
-    the time constant :data:`MANOEUVRE_FACTOR` times shorter for the next ``tc`` seconds
-    (for 100 Hz readings with 5 mm of noise, the rate is within 0.05 m/s of a stopped
-    hoist's 0.4 s after it stopped, against 1.4 s).
+    first :data:`WARM_UP` only teach it) make the time constant :data:`MANOEUVRE_FACTOR`
+    times shorter for the next ``tc`` seconds (for 100 Hz readings with 5 mm of noise,
+    the rate is within 0.05 m/s of a stopped hoist's 0.4 s after it stopped, against
+    1.4 s).
     """
 
     #: Innovations beyond this many deviations, twice running, are a manoeuvre.

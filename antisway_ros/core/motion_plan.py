@@ -322,7 +322,7 @@ def plan_motion(request: PlanRequest) -> MotionPlan:
     try:
         plan = solve()
         if block.size == 2 and math.isfinite(drive.accel) and plan.time_s > 0.0:
-            times, theta, rate = nonlinear_sway(plan, block, start.pendulum_state)
+            _, theta, rate = nonlinear_sway(plan, block, start.pendulum_state)
             aimed = (0.0, 0.0)
             omega = math.sqrt(-float(block.a_matrix[1, 0]))
             length = abs(float(block.sway_row[0]))

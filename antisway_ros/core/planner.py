@@ -141,14 +141,16 @@ class Hoist(NamedTuple):
     low: float
     high: float
 
-    def at(self, tau: float) -> Tuple[float, float]:
-        """Return (1 / lambda, 2 lambda' / lambda) at tau: the pendulum's coefficients."""
+    def held_at(self, tau: float) -> Optional[Tuple[float, float]]:
+        """
+        Return the pendulum's coefficients (1 / lambda, 0) if its length is constant at tau.
+
+        Constant: no hoisting, or held at a limit; else None (it changes linearly).
+        """
         lam = self.ratio + self.rate * tau
-        if lam <= self.low:
-            return 1.0 / self.low, 0.0
-        if lam >= self.high:
-            return 1.0 / self.high, 0.0
-        return 1.0 / lam, 2.0 * self.rate / lam
+        if self.rate == 0.0 or not self.low < lam < self.high:
+            return 1.0 / min(max(lam, self.low), self.high), 0.0
+        return None
 
     def ratio_at(self, tau: float) -> float:
         """Return the length ratio lambda at tau."""
@@ -312,7 +314,6 @@ class PhasePlane:
         with them.
         """
         drive, k, lag = self.drive, self.sway_scale, self.drive.lag
-        # A constant length (no hoisting) has constant coefficients: no call per stage.
         hoist = self.hoist
         if tau <= 0.0:
             return state
@@ -322,7 +323,7 @@ class PhasePlane:
             if t < tau:
                 knots.append(t)
         # The hoist stopping at the cable's limit is a corner too (lambda' jumps to 0).
-        stop = self.hoist.stops_at() - elapsed
+        stop = hoist.stops_at() - elapsed
         if 0.0 < stop < tau:
             knots = sorted(knots + [stop])
         knots.append(tau)
@@ -339,9 +340,7 @@ class PhasePlane:
         for a, b in zip(knots, knots[1:]):
             # The length is linear in a piece, or held at a limit (a corner between):
             # constant coefficients then, as without hoisting.
-            middle = elapsed + 0.5 * (a + b)
-            steady = (hoist.at(middle) if not hoist.low < hoist.ratio_at(middle) < hoist.high
-                      or hoist.rate == 0.0 else None)
+            steady = hoist.held_at(elapsed + 0.5 * (a + b))
             base, rate2 = hoist.ratio + hoist.rate * elapsed, 2.0 * hoist.rate
             n = max(1, math.ceil((b - a) / _NONLINEAR_STEP))
             if b == knots[-1]:
